@@ -1,1 +1,63 @@
-fn main() {}
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use chahan::cli::{Cli, Command};
+use chahan::{calibrate, devices, remote};
+use clap::{CommandFactory, Parser};
+use wiimote::emulator::{EmulatorConfig, Pacing};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("chahan: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        None => {
+            Cli::command().print_help()?;
+            Ok(())
+        }
+        Some(Command::Devices) => devices::run(),
+        Some(Command::Calibrate { device, emulate, out }) => run_calibrate(device.as_deref(), emulate, out),
+    }
+}
+
+/// Makes sure `path` can be written before any measuring starts.
+fn check_writable(path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map(|_| ())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn run_calibrate(device: Option<&str>, emulate: bool, out: Option<PathBuf>) -> Result<()> {
+    let mut open = if emulate {
+        remote::open_emulator(
+            EmulatorConfig::default(),
+            calibrate::emulated_user(0.0),
+            Pacing::Virtual,
+            wiimote::Config::default(),
+        )?
+    } else {
+        remote::open_device(device, wiimote::Config::default())?
+    };
+    let path = out.unwrap_or_else(|| PathBuf::from("calibration").join(format!("{}.json", open.label)));
+    check_writable(&path)?;
+    let cal = calibrate::run(&mut open.remote, &open.label, &calibrate::Settings::default(), &mut |m| println!("{m}"))?;
+    let text = serde_json::to_string_pretty(&cal)?;
+    std::fs::write(&path, text + "\n").with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}

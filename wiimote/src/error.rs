@@ -15,7 +15,7 @@ pub enum Error {
     NoDevice,
     /// The hidraw node exists but this user may not open it.
     #[error(
-        "permission denied opening the Wii Remote at {path}: install the udev rule calibration/99-wiimote.rules (see README) or run as a user with access to hidraw"
+        "permission denied opening the Wii Remote at {path}: install the udev rule wiimote/udev/99-wiimote.rules (see the README) or run as a user with access to hidraw"
     )]
     PermissionDenied {
         /// The device path that could not be opened.
