@@ -10,3 +10,4 @@ pub mod calibrate;
 pub mod cli;
 pub mod devices;
 pub mod remote;
+pub mod sim;

@@ -1,0 +1,453 @@
+//! The inner region: the lattice model (2.1–2.16, 3.2).
+//!
+//! A square heightfield of `n × n` cells of spacing `l` covers the bottom;
+//! cells whose centre lies over the bottom polygon hold rice heights `f`.
+//!
+//! **The time step.** The thesis adds a deformation surface each frame and
+//! rescales every cell by `V_c / V_c^add` (2.11–2.13). Writing the surface as
+//! a rate `q` (height per second: the per-frame surface divided by
+//! [`Params::frame_time`]), that rule is the implicit Euler step of
+//! `df/dt = q − f·Q/V_c` (Q = ∫q). We apply its exact solution over `dt`:
+//! `f ← e^{−λdt} f + (1 − e^{−λdt}) q·V_c/Q`, `λ = Q/V_c`, which is the
+//! thesis's formula with `b` replaced by `b_eff = (V_c/Q)(e^{λdt} − 1)`. It is
+//! stable for any `dt`, keeps heights ≥ 0 and conserves `V_c` exactly, and
+//! halving `dt` converges to the same motion.
+
+use nalgebra::Vector2;
+use rand::Rng;
+
+use super::pan::Pan;
+use super::params::Params;
+
+/// Per-quad texture coordinates and their velocities (3.1–3.5).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureSliding {
+    /// Texture offset of each quad (m in the texture's plane), `(n−1)²`.
+    pub offsets: Vec<Vector2<f64>>,
+    /// Velocity of each quad's offset, m per frame.
+    velocities: Vec<Vector2<f64>>,
+}
+
+/// The inner heightfield.
+#[derive(Debug, Clone)]
+pub struct Heightfield {
+    /// Cells per side.
+    pub n: usize,
+    /// Cell spacing (m).
+    pub l: f64,
+    /// Heights (m), row-major `j * n + i`; 0 outside the pan.
+    pub heights: Vec<f64>,
+    /// Cell centre over the bottom.
+    pub inside: Vec<bool>,
+    /// Cell touches the side wall (2.7).
+    pub wall: Vec<bool>,
+    /// Cell centres `m_ij` in the pan frame.
+    pub centres: Vec<Vector2<f64>>,
+    /// `V_c` (m³): the volume the heights must hold (2.1, kept exact).
+    pub volume: f64,
+    /// Texture sliding state, when the scene draws it.
+    pub texture: Option<TextureSliding>,
+    last_centroid: Option<Vector2<f64>>,
+    inside_cells: Vec<usize>,
+    wall_cells: Vec<usize>,
+}
+
+/// What one lattice step did (for the tests and the debug overlay).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct InnerStep {
+    /// Semi-axis `a` (2.4), m.
+    pub a: f64,
+    /// The cylinder's height rate (2.9 per frame / frame time), m/s.
+    pub b_rate: f64,
+    /// The transition plate was laid (2.6.1).
+    pub plate: bool,
+}
+
+impl Heightfield {
+    /// An empty heightfield of `n × n` cells covering the pan.
+    pub fn new(pan: &Pan, n: usize, texture_sliding: bool) -> Self {
+        let n = n.max(1);
+        let l = 2.0 * pan.half_extent() / n as f64;
+        let half = (n as f64 - 1.0) / 2.0;
+        let centres: Vec<Vector2<f64>> = (0..n * n)
+            .map(|c| Vector2::new(((c % n) as f64 - half) * l, ((c / n) as f64 - half) * l))
+            .collect();
+        let inside: Vec<bool> = centres.iter().map(|&m| pan.contains(m)).collect();
+        let wall: Vec<bool> = centres.iter().zip(&inside).map(|(&m, &i)| i && pan.touches_wall(m, l)).collect();
+        let quads = (n.saturating_sub(1)).pow(2);
+        Self {
+            n,
+            l,
+            heights: vec![0.0; n * n],
+            inside_cells: (0..n * n).filter(|&c| inside[c]).collect(),
+            wall_cells: (0..n * n).filter(|&c| wall[c]).collect(),
+            inside,
+            wall,
+            centres,
+            volume: 0.0,
+            texture: texture_sliding
+                .then(|| TextureSliding { offsets: vec![Vector2::zeros(); quads], velocities: vec![Vector2::zeros(); quads] }),
+            last_centroid: None,
+        }
+    }
+
+    /// Indices of the cells over the bottom.
+    pub fn inside_cells(&self) -> &[usize] {
+        &self.inside_cells
+    }
+
+    /// Spreads `volume` evenly over the bottom.
+    pub fn fill_flat(&mut self, volume: f64) {
+        let h = volume / (self.inside_cells.len().max(1) as f64 * self.l * self.l);
+        for &c in &self.inside_cells {
+            self.heights[c] = h;
+        }
+        self.volume = if self.inside_cells.is_empty() { 0.0 } else { volume.max(0.0) };
+        self.last_centroid = None;
+    }
+
+    /// Puts `volume` into cell `c` alone (a test and stability case).
+    pub fn fill_cell(&mut self, c: usize, volume: f64) {
+        self.heights.iter_mut().for_each(|h| *h = 0.0);
+        if self.inside.get(c).copied().unwrap_or(false) {
+            self.heights[c] = volume / (self.l * self.l);
+            self.volume = volume;
+        }
+    }
+
+    /// `Σ f·l²`, the volume the heights hold (equals `volume` up to rounding).
+    pub fn height_volume(&self) -> f64 {
+        self.inside_cells.iter().map(|&c| self.heights[c]).sum::<f64>() * self.l * self.l
+    }
+
+    /// The centroid `G_c` (2.3), pan frame; `None` when empty.
+    pub fn centroid(&self) -> Option<Vector2<f64>> {
+        weighted_centroid(self.inside_cells.iter().map(|&c| (self.heights[c], self.centres[c])))
+    }
+
+    /// `|F'_n|` (2.5–2.8): the part of the wall reaction against the force
+    /// direction `dir`, from the volume and centroid of the wall cells.
+    /// Only rice at the wall the force pushes into reacts (cos ψ > 0); the
+    /// thesis's `|F'_n|` would also brake rice lying at the opposite wall.
+    pub fn wall_reaction(&self, dir: Vector2<f64>, params: &Params) -> f64 {
+        let side = self.wall_cells.iter().map(|&c| (self.heights[c], self.centres[c]));
+        let v_side = self.wall_cells.iter().map(|&c| self.heights[c]).sum::<f64>() * self.l * self.l;
+        let Some(g_side) = weighted_centroid(side) else { return 0.0 };
+        if g_side.norm() < 1e-12 {
+            return 0.0;
+        }
+        let cos_psi = g_side.normalize().dot(&dir);
+        params.t1 * v_side * cos_psi.max(0.0)
+    }
+
+    /// One step of the lattice model (2.2–2.13) under the in-plane force `f_b`
+    /// (m/s², pan frame), with the transition plate when the pan tilts faster
+    /// than [`Params::plate_tilt_rate`].
+    pub fn step(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params) -> InnerStep {
+        let before = self.texture.as_ref().map(|_| self.heights.clone());
+        let info = self.deform(f_b, tilt_rate, dt, params);
+        if let Some(before) = before {
+            self.slide_texture(&before, dt, params);
+        }
+        info
+    }
+
+    fn deform(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params) -> InnerStep {
+        let force = f_b.norm();
+        let (Some(g), true) = (self.centroid(), self.volume > 0.0 && force >= params.mu && force > 0.0) else {
+            return InnerStep::default();
+        };
+        let dir = f_b / force;
+        // (2.4)
+        let a = (params.t - self.wall_reaction(dir, params)).max(0.0);
+        // (2.9), per frame → per second
+        let b_rate = params.t2 * (force - params.mu_kinetic).max(0.0) * self.volume.sqrt() / params.frame_time;
+        if a <= 0.0 || b_rate <= 0.0 {
+            return InnerStep { a, b_rate, plate: false };
+        }
+        // (2.2): the cylinder's axis L_D passes o_D, perpendicular to F_b (2.10)
+        let o_d = g + dir * (params.nu * a);
+        let plate = tilt_rate > params.plate_tilt_rate && params.h_b > 0.0;
+        let plate_rate = params.h_b / params.frame_time;
+        let reach = (o_d - g).dot(&dir);
+        let mut rates = vec![0.0; self.heights.len()];
+        let mut total = 0.0;
+        for &c in &self.inside_cells {
+            let rel = self.centres[c] - o_d;
+            let along = rel.dot(&dir);
+            // (2.11): height of the half-elliptic cylinder at distance l_ij from L_D
+            let mut q = if along.abs() <= a { b_rate * (1.0 - (along / a).powi(2)).sqrt() } else { 0.0 };
+            if plate {
+                // (2.6.1): a thin plate between the rice and the cylinder
+                let from_g = self.centres[c] - g;
+                let s = from_g.dot(&dir);
+                let across = (from_g - dir * s).norm();
+                if (0.0..=reach).contains(&s) && across <= a {
+                    q += plate_rate;
+                }
+            }
+            rates[c] = q;
+            total += q;
+        }
+        let q_volume = total * self.l * self.l;
+        if q_volume <= 0.0 {
+            return InnerStep { a, b_rate, plate };
+        }
+        self.relax_toward(&rates, q_volume, dt);
+        InnerStep { a, b_rate, plate }
+    }
+
+    /// `f ← e^{−λdt} f + (1 − e^{−λdt}) q·V_c/Q`, then the exact rescale (2.12).
+    fn relax_toward(&mut self, rates: &[f64], q_volume: f64, dt: f64) {
+        let lambda_dt = (q_volume / self.volume * dt).min(700.0);
+        let keep = (-lambda_dt).exp();
+        let gain = (1.0 - keep) * self.volume / q_volume;
+        for &c in &self.inside_cells {
+            self.heights[c] = keep * self.heights[c] + gain * rates[c];
+        }
+        self.rescale();
+    }
+
+    /// Rescales the heights to hold exactly `volume` (2.12–2.13).
+    fn rescale(&mut self) {
+        let held = self.height_volume();
+        if held > 0.0 {
+            let k = self.volume / held;
+            for &c in &self.inside_cells {
+                self.heights[c] *= k;
+            }
+        } else {
+            self.volume = 0.0;
+        }
+    }
+
+    /// Texture sliding (3.1–3.5): per quad, the velocity decays by `λ` per
+    /// frame and gains `−Σ Δf·m'` over its four corners; the offset moves by
+    /// the velocity, but only where it points the way the centroid moved.
+    fn slide_texture(&mut self, before: &[f64], dt: f64, params: &Params) {
+        let n = self.n;
+        let centroid = self.centroid();
+        let moved = match (centroid, self.last_centroid) {
+            (Some(now), Some(then)) => now - then,
+            _ => Vector2::zeros(),
+        };
+        self.last_centroid = centroid;
+        let Some(tex) = self.texture.as_mut() else { return };
+        let decay = params.per_frame_decay(params.lambda, dt);
+        let frames = dt / params.frame_time;
+        let half = self.l / 2.0;
+        for qj in 0..n.saturating_sub(1) {
+            for qi in 0..n - 1 {
+                let q = qj * (n - 1) + qi;
+                let mut dv = Vector2::zeros();
+                for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let c = (qj + dj) * n + qi + di;
+                    // (3.5): corner relative to the quad's centre
+                    let m_rel = Vector2::new(if di == 0 { -half } else { half }, if dj == 0 { -half } else { half });
+                    dv -= m_rel * (self.heights[c] - before[c]);
+                }
+                let v = tex.velocities[q] * decay + dv * params.texture_gain;
+                tex.velocities[q] = v;
+                if v.dot(&moved) > 0.0 {
+                    tex.offsets[q] += v * frames;
+                }
+            }
+        }
+    }
+
+    /// The drawn heights (2.14–2.16): cells under `α` are drawn as `α` with
+    /// probability `f/α`, else 0. (The thesis's (2.14) swaps the two labels;
+    /// this is the reading that keeps the expected height `f`.)
+    pub fn drawn_heights(&self, rng: &mut impl Rng, alpha: f64) -> Vec<f64> {
+        self.heights
+            .iter()
+            .map(|&f| {
+                if f >= alpha || f <= 0.0 {
+                    f
+                } else if rng.random::<f64>() < f / alpha {
+                    alpha
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// Adds `amount` (m³) as a partial-sphere surface (3.103–3.106) centred at
+    /// `centre` with base radius `r_c` and height `ratio·r_c`. The surface is
+    /// scaled to hold exactly `amount` (the thesis rescales the whole field to
+    /// `V_c + V_convert` instead, which also shrinks the rice already there).
+    pub fn deposit(&mut self, amount: f64, centre: Vector2<f64>, r_c: f64, ratio: f64) {
+        if !(amount > 0.0) || self.inside_cells.is_empty() {
+            return;
+        }
+        let h_c = ratio * r_c;
+        let r_sphere = (r_c * r_c + h_c * h_c) / (2.0 * h_c);
+        let sin_part = (1.0 - (r_c / r_sphere).powi(2)).max(0.0).sqrt();
+        let mut shape: Vec<(usize, f64)> = Vec::new();
+        for &c in &self.inside_cells {
+            let d = (self.centres[c] - centre).norm();
+            if d < r_c {
+                // (3.104–3.105): r'(sin θ_ij − sin θ_part), θ_ij = acos(d / r')
+                let s = (1.0 - (d / r_sphere).powi(2)).max(0.0).sqrt();
+                shape.push((c, r_sphere * (s - sin_part)));
+            }
+        }
+        let total: f64 = shape.iter().map(|s| s.1).sum();
+        if total <= 0.0 {
+            let nearest = self.nearest_inside(centre);
+            shape = vec![(nearest, 1.0)];
+        }
+        let total: f64 = shape.iter().map(|s| s.1).sum();
+        let k = amount / (total * self.l * self.l);
+        for (c, s) in shape {
+            self.heights[c] += s * k;
+        }
+        self.volume += amount;
+        self.rescale();
+    }
+
+    fn nearest_inside(&self, p: Vector2<f64>) -> usize {
+        let dist = |c: &usize| (self.centres[*c] - p).norm_squared();
+        self.inside_cells.iter().copied().min_by(|a, b| dist(a).total_cmp(&dist(b))).unwrap_or(0)
+    }
+
+    /// Empties the heightfield, returning its heights and volume (inner → upper).
+    pub fn take_all(&mut self) -> (Vec<f64>, f64) {
+        let heights = std::mem::replace(&mut self.heights, vec![0.0; self.n * self.n]);
+        let volume = std::mem::take(&mut self.volume);
+        self.last_centroid = None;
+        (heights, volume)
+    }
+}
+
+/// `Σ w·p / Σ w` over (weight, point) pairs with positive weights.
+pub fn weighted_centroid(items: impl Iterator<Item = (f64, Vector2<f64>)>) -> Option<Vector2<f64>> {
+    let (mut w, mut s) = (0.0, Vector2::zeros());
+    for (wi, p) in items {
+        if wi > 0.0 {
+            w += wi;
+            s += p * wi;
+        }
+    }
+    (w > 0.0).then(|| s / w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn square_pan() -> Pan {
+        let v = |x, y| Vector2::new(x, y);
+        Pan::new(&[v(-0.1, -0.1), v(0.1, -0.1), v(0.1, 0.1), v(-0.1, 0.1)], 0.05).unwrap()
+    }
+
+    #[test]
+    fn cells_and_centroid_by_hand() {
+        let mut h = Heightfield::new(&square_pan(), 4, false);
+        assert!((h.l - 0.05).abs() < 1e-12);
+        assert_eq!(h.inside_cells().len(), 16);
+        // cell centres at ±0.025, ±0.075; put 2 units at (0.075, -0.075) and 1 at (-0.075, -0.075)
+        h.heights[3] = 0.02;
+        h.heights[0] = 0.01;
+        h.volume = h.height_volume();
+        let g = h.centroid().unwrap();
+        assert!((g - Vector2::new((2.0 * 0.075 - 0.075) / 3.0, -0.075)).norm() < 1e-12);
+        // all 12 border cells touch the wall, the 4 central ones do not
+        assert_eq!(h.wall.iter().filter(|&&w| w).count(), 12);
+    }
+
+    #[test]
+    fn wall_reaction_by_hand() {
+        let mut h = Heightfield::new(&square_pan(), 4, false);
+        let p = Params::default();
+        h.heights[7] = 0.01; // (0.075, -0.025): a wall cell on +x
+        // V_side = 0.01·0.05² = 2.5e-5; force along +x: cos ψ = 0.075/|(0.075,-0.025)|
+        let cos = 0.075 / (0.075f64.powi(2) + 0.025f64.powi(2)).sqrt();
+        let r = h.wall_reaction(Vector2::new(1.0, 0.0), &p);
+        assert!((r - p.t1 * 2.5e-5 * cos).abs() < 1e-12);
+        // pushing away from that wall: no reaction
+        assert_eq!(h.wall_reaction(Vector2::new(-1.0, 0.0), &p), 0.0);
+    }
+
+    #[test]
+    fn below_static_friction_nothing_moves() {
+        let mut h = Heightfield::new(&Pan::thesis(), 21, false);
+        h.fill_flat(1.2e-3);
+        let before = h.heights.clone();
+        let p = Params::default();
+        let info = h.step(Vector2::new(p.mu * 0.99, 0.0), 0.0, 1.0 / 240.0, &p);
+        assert_eq!(info, InnerStep::default());
+        assert_eq!(h.heights, before);
+    }
+
+    #[test]
+    fn a_step_conserves_volume_and_keeps_heights_non_negative_for_any_dt() {
+        for dt in [1e-4, 1.0 / 240.0, 1.0 / 30.0, 10.0] {
+            let mut h = Heightfield::new(&Pan::thesis(), 21, true);
+            h.fill_flat(1.2e-3);
+            for _ in 0..50 {
+                h.step(Vector2::new(3.0, 1.0), 0.0, dt, &Params::default());
+            }
+            assert!((h.height_volume() - 1.2e-3).abs() < 1e-15, "dt {dt}");
+            assert!(h.heights.iter().all(|&f| f >= 0.0 && f.is_finite()));
+        }
+    }
+
+    #[test]
+    fn the_surface_height_follows_the_half_ellipse() {
+        // One step from an empty-ish field at huge dt: heights relax fully to the
+        // cylinder's profile q ∝ sqrt(1 − (l/a)²).
+        let mut h = Heightfield::new(&Pan::thesis(), 21, false);
+        h.fill_flat(1.2e-3);
+        let p = Params { t1: 0.0, ..Params::default() };
+        h.step(Vector2::new(5.0, 0.0), 0.0, 100.0, &p);
+        let g = Vector2::new(0.0, 0.0);
+        let o = g + Vector2::new(p.nu * p.t, 0.0);
+        let row: Vec<(f64, f64)> = (0..21)
+            .map(|i| 10 * 21 + i)
+            .filter(|&c| h.inside[c])
+            .map(|c| ((h.centres[c] - o).x, h.heights[c]))
+            .collect();
+        let peak = row.iter().map(|r| r.1).fold(0.0, f64::max);
+        for (x, f) in row {
+            let want = if x.abs() <= p.t { peak * (1.0 - (x / p.t).powi(2)).sqrt() } else { 0.0 };
+            assert!((f - want).abs() < 0.05 * peak, "x {x}: {f} vs {want}");
+        }
+    }
+
+    #[test]
+    fn drawn_heights_keep_the_expectation() {
+        let mut h = Heightfield::new(&square_pan(), 4, false);
+        h.heights[5] = 0.001;
+        h.heights[6] = 0.01;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let alpha = 0.003;
+        let mut sum = 0.0;
+        for _ in 0..30000 {
+            let d = h.drawn_heights(&mut rng, alpha);
+            assert!(d[5] == 0.0 || d[5] == alpha);
+            assert_eq!(d[6], 0.01);
+            sum += d[5];
+        }
+        assert!((sum / 30000.0 - 0.001).abs() < 5e-5);
+    }
+
+    #[test]
+    fn partial_sphere_deposit_holds_the_amount_and_peaks_at_the_centre() {
+        let mut h = Heightfield::new(&Pan::thesis(), 21, false);
+        h.deposit(1e-4, Vector2::new(0.03, 0.0), 0.05, 0.5);
+        assert!((h.height_volume() - 1e-4).abs() < 1e-18);
+        assert!((h.volume - 1e-4).abs() < 1e-18);
+        let top = (0..h.heights.len()).max_by(|&a, &b| h.heights[a].total_cmp(&h.heights[b])).unwrap();
+        assert!((h.centres[top] - Vector2::new(0.03, 0.0)).norm() < h.l);
+        // r' = (r² + h²)/2h = 0.0625; heights fall as r'(sqrt(1−(d/r')²) − sin θ_part)
+        let far = h.centres.iter().zip(&h.heights).filter(|(c, _)| (*c - Vector2::new(0.03, 0.0)).norm() > 0.05);
+        assert!(far.clone().all(|(_, &f)| f == 0.0));
+        // a deposit outside the bottom lands in the nearest cell
+        let mut h2 = Heightfield::new(&Pan::thesis(), 21, false);
+        h2.deposit(1e-5, Vector2::new(1.0, 0.0), 0.01, 0.5);
+        assert!((h2.height_volume() - 1e-5).abs() < 1e-18);
+    }
+}

@@ -1,0 +1,650 @@
+//! The solid-group simulator: the model of the thesis, in f64 and SI units.
+//!
+//! Three regions (table 3.1): the [`heightfield`] inside the pan, the
+//! [`probability_field`] above it moved by [`hypersurface`]s, and free
+//! [`particles`] outside, with the four [`conversion`]s between them. One
+//! [`Simulator::step`] advances everything by the scene's fixed `dt`.
+//!
+//! Where the thesis writes a rule per frame, the rule is applied as a rate
+//! over `dt` (see [`heightfield`] and [`probability_field`]); where the
+//! thesis is silent or this code differs, the doc comment says so.
+
+pub mod conversion;
+pub mod convex_hull;
+pub mod heightfield;
+pub mod hypersurface;
+pub mod pan;
+pub mod params;
+pub mod particles;
+pub mod probability_field;
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use heightfield::Heightfield;
+use hypersurface::{Ellipsoid, Prism};
+use pan::{Pan, PanError, PanPose};
+use params::{ParamError, Params};
+use particles::{Particle, Particles};
+use probability_field::ProbabilityField;
+
+/// The pan's shape in a scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PanSpec {
+    /// Diameter of a round pan (m), used when `polygon` is absent. 0.325, the thesis's pan.
+    pub diameter: f64,
+    /// Corners of the polygon approximating a round pan. 64.
+    pub sides: usize,
+    /// Height of the side wall (m). 0.066, the thesis's pan.
+    pub height: f64,
+    /// A convex bottom polygon (m, pan frame) instead of a round one.
+    pub polygon: Option<Vec<[f64; 2]>>,
+}
+
+impl Default for PanSpec {
+    fn default() -> Self {
+        Self { diameter: 0.325, sides: 64, height: 0.066, polygon: None }
+    }
+}
+
+/// Which regions a scene has. A region left out is never allocated or computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Regions {
+    /// The probability field above the pan (tossing). Without it the rice never leaves the pan.
+    pub upper: bool,
+    /// Free particles outside the field. Without them rice leaving the field counts as spilled.
+    pub outer: bool,
+}
+
+impl Default for Regions {
+    fn default() -> Self {
+        Self { upper: true, outer: true }
+    }
+}
+
+/// A scene: the pan, the rice, the grids, the step and the parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scene {
+    /// The pan.
+    pub pan: PanSpec,
+    /// Rice volume (m³). 1.2e-3: two servings of 600 cm³ (4.3).
+    pub rice_volume: f64,
+    /// Heightfield cells per side. 21, as in the thesis (441 cells).
+    pub heightfield_cells: usize,
+    /// Layers of the probability field (its XY is `heightfield_cells + 2`). 23.
+    pub field_layers: usize,
+    /// The fixed simulation step (s). 1/240.
+    pub dt: f64,
+    /// Which regions exist.
+    pub regions: Regions,
+    /// Compute texture sliding (only the viewer uses it).
+    pub texture_sliding: bool,
+    /// The model parameters.
+    pub params: Params,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            pan: PanSpec::default(),
+            rice_volume: 1.2e-3,
+            heightfield_cells: 21,
+            field_layers: 23,
+            dt: 1.0 / 240.0,
+            regions: Regions::default(),
+            texture_sliding: true,
+            params: Params::default(),
+        }
+    }
+}
+
+/// Why a scene was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    /// The pan's shape.
+    #[error("pan: {0}")]
+    Pan(#[from] PanError),
+    /// A model parameter.
+    #[error("params: {0}")]
+    Param(#[from] ParamError),
+    /// Another key out of range.
+    #[error("{key} = {value} is out of range: {range}")]
+    Range {
+        /// The key.
+        key: &'static str,
+        /// The value given.
+        value: f64,
+        /// What is allowed.
+        range: &'static str,
+    },
+}
+
+impl Scene {
+    /// The pan this scene describes.
+    pub fn build_pan(&self) -> Result<Pan, SceneError> {
+        Ok(match &self.pan.polygon {
+            Some(pts) => Pan::new(&pts.iter().map(|p| Vector2::new(p[0], p[1])).collect::<Vec<_>>(), self.pan.height)?,
+            None => Pan::circle(self.pan.diameter, self.pan.height, self.pan.sides)?,
+        })
+    }
+
+    /// Checks every value; the simulator only runs validated scenes.
+    pub fn validate(&self) -> Result<Pan, SceneError> {
+        let range = |key, value: f64, ok: bool, range| if ok && value.is_finite() { Ok(()) } else { Err(SceneError::Range { key, value, range }) };
+        range("rice_volume", self.rice_volume, self.rice_volume >= 0.0, ">= 0 m³")?;
+        let n = self.heightfield_cells as f64;
+        range("heightfield_cells", n, (1.0..=200.0).contains(&n), "1 to 200")?;
+        let z = self.field_layers as f64;
+        range("field_layers", z, (3.0..=400.0).contains(&z), "3 to 400")?;
+        range("dt", self.dt, self.dt > 0.0 && self.dt <= 0.1, "0 < dt <= 0.1 s")?;
+        range("pan.sides", self.pan.sides as f64, (3..=4096).contains(&self.pan.sides), "3 to 4096")?;
+        self.params.validate()?;
+        let pan = self.build_pan()?;
+        Ok(pan)
+    }
+}
+
+/// Volumes per region (m³) and the centre of mass of the rice in play.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Totals {
+    /// In the heightfield.
+    pub inner: f64,
+    /// Expected volume in the probability field (÷ δ).
+    pub upper: f64,
+    /// In flying particles.
+    pub outer: f64,
+    /// Fallen to the floor.
+    pub spilled: f64,
+}
+
+impl Totals {
+    /// The sum, constant over a run.
+    pub fn sum(&self) -> f64 {
+        self.inner + self.upper + self.outer + self.spilled
+    }
+}
+
+/// How many conversions of each kind happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct ConversionCounts {
+    /// Inner → upper (the rice thrown up).
+    pub inner_to_upper: u64,
+    /// Steps in which rice landed (upper → inner).
+    pub upper_to_inner: u64,
+    /// Particles made (upper → outer).
+    pub upper_to_outer: u64,
+    /// Particles taken into the field (outer → upper).
+    pub outer_to_upper: u64,
+}
+
+/// Wall time per stage of the last step, when profiling is on (never read
+/// by the simulation itself).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StageTimes {
+    /// The lattice model.
+    pub inner: f64,
+    /// Hypersurface motion and relaxation of the field.
+    pub field: f64,
+    /// Free fall of the outer particles.
+    pub particles: f64,
+    /// The four conversions.
+    pub conversions: f64,
+}
+
+/// The upper group's motion state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpperMotion {
+    /// The ellipsoidal hypersurface.
+    pub ellipsoid: Ellipsoid,
+    /// The group's velocity relative to the pan, pan frame, counter-rotated
+    /// with the pan so it keeps its world direction (3.21).
+    ///
+    /// The thesis estimates this from the centroid's step `G_E(t) − G_E(t−1)`
+    /// while the ellipsoid is inside and integrates `v_up += F` only once a
+    /// prism exists (3.82–3.83). Integrated from the start it has a limit as
+    /// `dt → 0` (the centroid estimate does not: the `F/2` term vanishes with
+    /// the step) and gives the free-flight parabola; see the report.
+    pub velocity: Vector3<f64>,
+    /// Prisms laid once the centre left the field (kept until the field is empty).
+    pub prisms: Vec<Prism>,
+}
+
+/// What one step did, for tests and the overlay.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepInfo {
+    /// The force per unit mass in the pan frame (m/s²).
+    pub force: Vector3<f64>,
+    /// The lattice step.
+    pub inner: heightfield::InnerStep,
+    /// The pose was not finite and the last good one was held.
+    pub pose_rejected: bool,
+}
+
+/// What the viewer draws: built on request, never every step.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Step number.
+    pub step: u64,
+    /// Simulation time (s).
+    pub t: f64,
+    /// The pan's pose.
+    pub pose: PanPose,
+    /// Heightfield cells per side and spacing.
+    pub grid: (usize, f64),
+    /// Heights (m).
+    pub heights: Vec<f64>,
+    /// Drawn heights (2.14–2.16).
+    pub drawn_heights: Vec<f64>,
+    /// Texture offsets per quad, if computed.
+    pub texture_offsets: Option<Vec<Vector2<f64>>>,
+    /// Drawn field cells: centre (pan frame) and drawn volume (3.9–3.14).
+    pub field_cells: Vec<(Vector3<f64>, f64)>,
+    /// Outer particles.
+    pub particles: Vec<Particle>,
+    /// Volumes.
+    pub totals: Totals,
+    /// The hypersurfaces, for the debug layers.
+    pub ellipsoid: Option<Ellipsoid>,
+    /// Prisms, for the debug layers.
+    pub prisms: Vec<Prism>,
+}
+
+/// The simulator.
+pub struct Simulator {
+    scene: Scene,
+    pan: Pan,
+    /// The inner region.
+    pub inner: Heightfield,
+    /// The upper region, if the scene has one.
+    pub field: Option<ProbabilityField>,
+    /// The outer region, if the scene has one.
+    pub particles: Option<Particles>,
+    /// The upper group's motion, while the field holds rice.
+    pub upper: Option<UpperMotion>,
+    spilled: f64,
+    rng: ChaCha8Rng,
+    seed: u64,
+    steps: u64,
+    pose: PanPose,
+    last_rotation: Option<UnitQuaternion<f64>>,
+    counts: ConversionCounts,
+    profile: Option<StageTimes>,
+    rejected_poses: u64,
+}
+
+impl Simulator {
+    /// A simulator for a scene with the rice spread flat in the pan.
+    pub fn new(scene: Scene, seed: u64) -> Result<Self, SceneError> {
+        let pan = scene.validate()?;
+        let mut inner = Heightfield::new(&pan, scene.heightfield_cells, scene.texture_sliding);
+        inner.fill_flat(scene.rice_volume);
+        let field = scene.regions.upper.then(|| ProbabilityField::new(&pan, &inner, scene.field_layers));
+        let particles = (scene.regions.upper && scene.regions.outer).then(Particles::default);
+        Ok(Self {
+            scene,
+            pan,
+            inner,
+            field,
+            particles,
+            upper: None,
+            spilled: 0.0,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            seed,
+            steps: 0,
+            pose: PanPose::default(),
+            last_rotation: None,
+            counts: ConversionCounts::default(),
+            profile: None,
+            rejected_poses: 0,
+        })
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The pan.
+    pub fn pan(&self) -> &Pan {
+        &self.pan
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulation time (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.scene.dt
+    }
+
+    /// Conversion counts so far.
+    pub fn conversions(&self) -> ConversionCounts {
+        self.counts
+    }
+
+    /// Poses rejected for not being finite.
+    pub fn rejected_poses(&self) -> u64 {
+        self.rejected_poses
+    }
+
+    /// Turns per-stage timing on or off.
+    pub fn set_profiling(&mut self, on: bool) {
+        self.profile = on.then(StageTimes::default);
+    }
+
+    /// The last step's stage times, when profiling.
+    pub fn stage_times(&self) -> Option<StageTimes> {
+        self.profile
+    }
+
+    /// Adds outer particles (a scene or test dropping rice from above).
+    pub fn add_particles(&mut self, list: impl IntoIterator<Item = Particle>) {
+        if let Some(ps) = self.particles.as_mut() {
+            ps.list.extend(list);
+        }
+    }
+
+    /// Volumes per region.
+    pub fn totals(&self) -> Totals {
+        Totals {
+            inner: self.inner.volume,
+            upper: self.field.as_ref().map_or(0.0, |f| f.e_up / self.scene.params.delta),
+            outer: self.particles.as_ref().map_or(0.0, Particles::volume),
+            spilled: self.spilled,
+        }
+    }
+
+    /// The centre of mass of the rice still in play, world frame.
+    pub fn centre_of_mass(&self) -> Option<Vector3<f64>> {
+        let r = self.pose.rotation;
+        let origin = self.pose.position;
+        let mut w = 0.0;
+        let mut s = Vector3::zeros();
+        let l2 = self.inner.l * self.inner.l;
+        for &c in self.inner.inside_cells() {
+            let f = self.inner.heights[c];
+            if f > 0.0 {
+                let m = self.inner.centres[c];
+                w += f * l2;
+                s += (r * Vector3::new(m.x, m.y, f / 2.0) + origin) * (f * l2);
+            }
+        }
+        if let (Some(field), Some(g)) = (&self.field, self.field.as_ref().and_then(ProbabilityField::centroid)) {
+            let v = field.e_up / self.scene.params.delta;
+            w += v;
+            s += (r * g + origin) * v;
+        }
+        for p in self.particles.iter().flat_map(|ps| ps.list.iter()) {
+            w += p.volume;
+            s += p.position * p.volume;
+        }
+        (w > 0.0).then(|| s / w)
+    }
+
+    /// Advances one step of `dt` with the pan at `pose`. A pose that is not
+    /// finite is rejected and the last good one held.
+    pub fn step(&mut self, pose: &PanPose) -> StepInfo {
+        let pose_rejected = !pose.is_finite();
+        if pose_rejected {
+            self.rejected_poses += 1;
+        } else {
+            self.pose = *pose;
+        }
+        let pose = self.pose;
+        let dt = self.scene.dt;
+        let force = pan::force_in_pan(&pose);
+        // R(−Δθ): a vector fixed in the world, from the last pan frame to this one.
+        let counter_rotation = match self.last_rotation {
+            Some(last) => (pose.rotation.inverse() * last).to_rotation_matrix().into_inner(),
+            None => Matrix3::identity(),
+        };
+        let tilt_rate = self.last_rotation.map_or(0.0, |last| last.angle_to(&pose.rotation) / dt);
+        self.last_rotation = Some(pose.rotation);
+        let mut info = StepInfo { force, pose_rejected, ..StepInfo::default() };
+
+        let t0 = self.clock();
+        let thrown = self.throw_up_if_leaving(force, dt);
+        let t1 = self.clock();
+        if !thrown && self.inner.volume > 0.0 {
+            info.inner = self.inner.step(force.xy(), tilt_rate, dt, &self.scene.params);
+        }
+        let t2 = self.clock();
+        self.move_upper(&counter_rotation, force, dt);
+        let t3 = self.clock();
+        self.emit_from_regions(&pose);
+        if force.z <= 0.0 {
+            self.land();
+        }
+        let t4 = self.clock();
+        if let Some(ps) = self.particles.as_mut() {
+            self.spilled += ps.step(dt, self.scene.params.floor_z);
+        }
+        let t5 = self.clock();
+        self.absorb_particles(&pose);
+        let t6 = self.clock();
+        if let (Some(p), Some(t0)) = (self.profile.as_mut(), t0) {
+            let d = |a: Option<Instant>, b: Option<Instant>| match (a, b) {
+                (Some(a), Some(b)) => (b - a).as_secs_f64(),
+                _ => 0.0,
+            };
+            *p = StageTimes {
+                inner: d(t1, t2),
+                field: d(t2, t3),
+                particles: d(t4, t5),
+                conversions: d(Some(t0), t1) + d(t3, t4) + d(t5, t6),
+            };
+        }
+        self.steps += 1;
+        info
+    }
+
+    fn clock(&self) -> Option<Instant> {
+        self.profile.map(|_| Instant::now())
+    }
+
+    /// Inner → upper (3.7.3, 3.85–3.99): when the field is empty and the
+    /// force points away from the bottom, all of `V_c` is written into the
+    /// field and an ellipsoid fitted to it.
+    fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64) -> bool {
+        let Some(field) = self.field.as_mut() else { return false };
+        if !(field.is_empty() && force.z > 0.0 && self.inner.volume > 0.0) {
+            return false;
+        }
+        let p = &self.scene.params;
+        let (heights, volume) = self.inner.take_all();
+        field.write_columns(&self.inner, &heights, p.delta);
+        // exactly V_c·δ moves up
+        field.e_up = volume * p.delta;
+        if let Some(b) = field.occupied() {
+            let cells: Vec<usize> = field.cells_in(b).collect();
+            field.settle(&cells);
+        }
+        let g = field.centroid().unwrap_or_else(Vector3::zeros);
+        let ellipsoid = conversion::fit_heightfield(&self.inner, &heights, g, force, dt, p);
+        self.upper = Some(UpperMotion { ellipsoid, velocity: Vector3::zeros(), prisms: Vec::new() });
+        self.counts.inner_to_upper += 1;
+        true
+    }
+
+    /// The upper motion (3.16–3.26): counter-rotate the velocity and the
+    /// ellipsoid's basis, advance the centre ballistically (`β` scaled),
+    /// resolve collisions with the pan, lay prisms once outside the field,
+    /// and relax the field toward the hypersurfaces' cells.
+    fn move_upper(&mut self, counter_rotation: &Matrix3<f64>, force: Vector3<f64>, dt: f64) {
+        let (Some(field), Some(up)) = (self.field.as_mut(), self.upper.as_mut()) else { return };
+        if field.is_empty() {
+            self.upper = None;
+            return;
+        }
+        let p = &self.scene.params;
+        up.velocity = counter_rotation * up.velocity;
+        up.ellipsoid.rotate_basis(counter_rotation);
+        let from = up.ellipsoid.centre;
+        let to = from + (up.velocity * dt + force * (0.5 * dt * dt)) * p.beta;
+        up.velocity += force * dt;
+        let (to, contact) = hypersurface::collide(&self.pan, from, to, p.gamma);
+        for n in contact.normals.iter().flatten() {
+            let into = up.velocity.dot(n);
+            if into < 0.0 {
+                up.velocity -= n * into;
+            }
+        }
+        up.ellipsoid.centre = to;
+        if up.prisms.is_empty() && !field.contains(to) {
+            let dir = if (to - from).norm() > 0.0 { to - from } else { up.velocity };
+            up.prisms = hypersurface::prisms_for(field, &up.ellipsoid, dir);
+        }
+        let mut targets = up.ellipsoid.target_cells(field, &self.pan);
+        for prism in &up.prisms {
+            targets.extend_from_slice(&prism.cells);
+        }
+        if targets.is_empty() {
+            if let Some([i, j, k]) = field.cell_at(to) {
+                targets.push(field.index(i, j, k));
+            }
+        }
+        targets.sort_unstable();
+        targets.dedup();
+        field.relax_toward(&targets, dt, p.frame_time);
+    }
+
+    /// Upper → outer (3.7.2, 3.81–3.84): each conversion region's rice
+    /// becomes particles moving with the group's velocity plus the pan's.
+    fn emit_from_regions(&mut self, pose: &PanPose) {
+        let (Some(field), Some(up)) = (self.field.as_mut(), self.upper.as_ref()) else { return };
+        let p = &self.scene.params;
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        let velocity = r * up.velocity + pose.velocity;
+        for face in 0..probability_field::FACES.len() {
+            let cells = field.region_cells(face);
+            if cells.is_empty() {
+                continue;
+            }
+            let centres: Vec<Vector3<f64>> = cells.iter().map(|&c| field.centre(c)).collect();
+            let taken = field.take(&cells);
+            match self.particles.as_mut() {
+                Some(ps) => {
+                    let parts = conversion::split_region(taken, &centres, &mut self.rng, p);
+                    self.counts.upper_to_outer += parts.len() as u64;
+                    ps.list.extend(parts.into_iter().map(|(at, volume)| {
+                        conversion::to_world(at, velocity, volume, p.particle_radius, (&r, pose.position))
+                    }));
+                }
+                None => self.spilled += taken / p.delta,
+            }
+        }
+        if field.is_empty() {
+            self.upper = None;
+        }
+    }
+
+    /// Upper → inner (3.7.4, 3.100–3.106): the expectation at or below the
+    /// heightfield's surface lands as a partial-sphere deposit. Dust left in
+    /// the field (below 1e-12 of the rice) lands with it.
+    fn land(&mut self) {
+        let Some(field) = self.field.as_mut() else { return };
+        if field.is_empty() {
+            return;
+        }
+        let p = &self.scene.params;
+        if let Some(landing) = conversion::take_landing(field, &self.inner) {
+            let r_c = (2.0 * landing.spread).max(p.deposit_min_radius);
+            self.inner.deposit(landing.taken / p.delta, landing.centre, r_c, p.deposit_height_ratio);
+            self.counts.upper_to_inner += 1;
+        }
+        if field.e_up > 0.0 && field.e_up / p.delta < 1e-12 * self.scene.rice_volume.max(1e-300) {
+            let dust = field.take_all() / p.delta;
+            let centre = self.inner.centroid().unwrap_or_else(Vector2::zeros);
+            self.inner.deposit(dust, centre, p.deposit_min_radius, p.deposit_height_ratio);
+        }
+        if field.is_empty() {
+            self.upper = None;
+        }
+    }
+
+    /// Outer → upper (3.7.1, 3.37–3.80): particles inside the field's
+    /// interior join the upper rice. Into an empty field they make a fitted
+    /// ellipsoid moving with their mean velocity (3.80). Into a field that
+    /// already holds rice (the thesis leaves them flying, so they would fall
+    /// through the pan) they are added where they are, and the group's
+    /// velocity becomes the mass-weighted mean.
+    fn absorb_particles(&mut self, pose: &PanPose) {
+        let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return };
+        let r = pose.rotation;
+        let to_pan = |x: Vector3<f64>| r.inverse_transform_vector(&(x - pose.position));
+        let (entering, flying): (Vec<Particle>, Vec<Particle>) =
+            ps.list.drain(..).partition(|q| field.in_interior(to_pan(q.position)));
+        ps.list = flying;
+        if entering.is_empty() {
+            return;
+        }
+        let p = &self.scene.params;
+        let centres: Vec<Vector3<f64>> = entering.iter().map(|q| to_pan(q.position)).collect();
+        let velocities: Vec<Vector3<f64>> =
+            entering.iter().map(|q| r.inverse_transform_vector(&(q.velocity - pose.velocity))).collect();
+        let amount: f64 = entering.iter().map(|q| q.volume * p.delta).sum();
+        let mean_v = velocities.iter().zip(&entering).map(|(v, q)| v * q.volume).sum::<Vector3<f64>>()
+            / entering.iter().map(|q| q.volume).sum::<f64>();
+        self.counts.outer_to_upper += entering.len() as u64;
+        match self.upper.as_mut().filter(|_| !field.is_empty()) {
+            Some(up) => {
+                let before = field.e_up;
+                for (c, q) in centres.iter().zip(&entering) {
+                    if let Some([i, j, k]) = field.cell_at(*c) {
+                        field.add(field.index(i, j, k), q.volume * p.delta);
+                    }
+                }
+                up.velocity = (up.velocity * before + mean_v * amount) / (before + amount);
+            }
+            None => {
+                let radii: Vec<f64> = entering.iter().map(|q| q.radius).collect();
+                let up_dir = r.inverse_transform_vector(&Vector3::z());
+                let ellipsoid = conversion::fit_particles(&centres, &radii, up_dir, p, field.l);
+                let mut cells = ellipsoid.target_cells(field, &self.pan);
+                if cells.is_empty() {
+                    cells = centres.iter().filter_map(|c| field.cell_at(*c)).map(|[i, j, k]| field.index(i, j, k)).collect();
+                }
+                let each = amount / cells.len().max(1) as f64;
+                for c in cells {
+                    field.add(c, each);
+                }
+                self.upper = Some(UpperMotion { ellipsoid, velocity: mean_v, prisms: Vec::new() });
+            }
+        }
+    }
+
+    /// What the viewer draws now. Random draws for the drawn heights and
+    /// volumes come from a generator seeded by the seed and the step, so
+    /// taking snapshots never changes the simulation.
+    pub fn snapshot(&self) -> Snapshot {
+        let p = &self.scene.params;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ self.steps.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let drawn_heights = self.inner.drawn_heights(&mut rng, p.alpha);
+        let field_cells = self.field.as_ref().map_or_else(Vec::new, |f| {
+            f.drawn_volumes(&mut rng, p.detail, p.delta).into_iter().map(|(c, v)| (f.centre(c), v)).collect()
+        });
+        Snapshot {
+            step: self.steps,
+            t: self.time(),
+            pose: self.pose,
+            grid: (self.inner.n, self.inner.l),
+            heights: self.inner.heights.clone(),
+            drawn_heights,
+            texture_offsets: self.inner.texture.as_ref().map(|t| t.offsets.clone()),
+            field_cells,
+            particles: self.particles.as_ref().map_or_else(Vec::new, |ps| ps.list.clone()),
+            totals: self.totals(),
+            ellipsoid: self.upper.as_ref().map(|u| u.ellipsoid),
+            prisms: self.upper.as_ref().map_or_else(Vec::new, |u| u.prisms.clone()),
+        }
+    }
+}

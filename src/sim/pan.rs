@@ -1,0 +1,235 @@
+//! The pan (2.2, 3.2.1): a convex polygon bottom with vertical sides of
+//! height `h`, in its own frame: origin at the bottom's centre `C_c`, z along
+//! the bottom's normal. Its pose is a yaw-free rotation and a position.
+
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::convex_hull;
+
+/// The pan's shape.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pan {
+    /// Bottom polygon, counter-clockwise, in the pan frame (m), centred on its centroid.
+    pub polygon: Vec<Vector2<f64>>,
+    /// Height of the vertical sides (m).
+    pub height: f64,
+    /// Outward unit normals of the edges (edge i from vertex i to i+1).
+    normals: Vec<Vector2<f64>>,
+}
+
+/// Why a pan shape was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PanError {
+    /// Fewer than three distinct vertices, or no area.
+    #[error("the pan polygon is degenerate (it needs at least three corners enclosing an area)")]
+    Degenerate,
+    /// The polygon is not convex.
+    #[error("the pan polygon is not convex")]
+    NotConvex,
+    /// A size that is not a positive finite number.
+    #[error("the pan's {0} must be a positive number")]
+    Size(&'static str),
+}
+
+impl Pan {
+    /// A pan from a convex polygon (either winding) and a side height.
+    pub fn new(polygon: &[Vector2<f64>], height: f64) -> Result<Self, PanError> {
+        if !(height.is_finite() && height > 0.0) {
+            return Err(PanError::Size("side height"));
+        }
+        let hull = convex_hull::graham_scan(polygon);
+        if hull.len() < 3 || convex_hull::area(&hull) < 1e-8 {
+            return Err(PanError::Degenerate);
+        }
+        let mut distinct: Vec<Vector2<f64>> = polygon.to_vec();
+        distinct.dedup_by(|a, b| (*a - *b).norm() < 1e-12);
+        if distinct.len() > 1 && (distinct[0] - distinct[distinct.len() - 1]).norm() < 1e-12 {
+            distinct.pop();
+        }
+        if hull.len() != distinct.len() {
+            return Err(PanError::NotConvex);
+        }
+        let c = convex_hull::centroid(&hull);
+        let polygon: Vec<Vector2<f64>> = hull.iter().map(|p| p - c).collect();
+        let n = polygon.len();
+        let normals = (0..n)
+            .map(|i| {
+                let e = polygon[(i + 1) % n] - polygon[i];
+                Vector2::new(e.y, -e.x).normalize()
+            })
+            .collect();
+        Ok(Self { polygon, height, normals })
+    }
+
+    /// A circular pan of `diameter` as a regular polygon of `sides` corners.
+    pub fn circle(diameter: f64, height: f64, sides: usize) -> Result<Self, PanError> {
+        if !(diameter.is_finite() && diameter > 0.0) {
+            return Err(PanError::Size("diameter"));
+        }
+        let r = diameter / 2.0;
+        let pts: Vec<Vector2<f64>> = (0..sides.max(3))
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / sides.max(3) as f64;
+                Vector2::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        Self::new(&pts, height)
+    }
+
+    /// The thesis's pan: 32.5 cm across, sides 6.6 cm (a 64-gon).
+    pub fn thesis() -> Self {
+        Self::circle(0.325, 0.066, 64).unwrap_or_else(|_| unreachable!("constant pan is valid"))
+    }
+
+    /// Half the largest extent along x or y (the heightfield covers ±this).
+    pub fn half_extent(&self) -> f64 {
+        self.polygon.iter().map(|p| p.x.abs().max(p.y.abs())).fold(0.0, f64::max)
+    }
+
+    /// Whether a point of the bottom plane is over the bottom.
+    pub fn contains(&self, p: Vector2<f64>) -> bool {
+        convex_hull::contains(&self.polygon, p)
+    }
+
+    /// The bottom's area (m²).
+    pub fn area(&self) -> f64 {
+        convex_hull::area(&self.polygon)
+    }
+
+    /// Where the segment `a → b` (pan frame) crosses a side wall (0 ≤ z ≤ h)
+    /// first, as (parameter along the segment, outward wall normal).
+    pub fn side_crossing(&self, a: Vector3<f64>, b: Vector3<f64>) -> Option<(f64, Vector2<f64>)> {
+        let n = self.polygon.len();
+        let mut best: Option<(f64, Vector2<f64>)> = None;
+        for i in 0..n {
+            let (p, q, nrm) = (self.polygon[i], self.polygon[(i + 1) % n], self.normals[i]);
+            let da = (a.xy() - p).dot(&nrm);
+            let db = (b.xy() - p).dot(&nrm);
+            if da.signum() == db.signum() || da == db {
+                continue;
+            }
+            let s = da / (da - db);
+            let hit = a + (b - a) * s;
+            let along = (hit.xy() - p).dot(&(q - p)) / (q - p).norm_squared();
+            if (-1e-9..=1.0 + 1e-9).contains(&along) && hit.z >= 0.0 && hit.z <= self.height && s > 1e-12 {
+                if best.is_none_or(|(t, _)| s < t) {
+                    best = Some((s, nrm));
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether a heightfield cell at `p` with spacing `l` touches the side
+    /// wall (2.7): one of its eight neighbours is outside the bottom.
+    pub fn touches_wall(&self, p: Vector2<f64>, l: f64) -> bool {
+        [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (-1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (1.0, -1.0)]
+            .iter()
+            .any(|&(dx, dy)| !self.contains(p + Vector2::new(dx * l, dy * l)))
+    }
+}
+
+/// The pan's pose and motion at one step (world frame, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PanPose {
+    /// Rotation from the pan frame to the world (yaw removed: only pitch and roll).
+    pub rotation: UnitQuaternion<f64>,
+    /// Position of the pan centre relative to its rest position (m).
+    pub position: Vector3<f64>,
+    /// Velocity of the pan centre (m/s).
+    pub velocity: Vector3<f64>,
+    /// Acceleration of the pan centre, gravity excluded (m/s²).
+    pub acceleration: Vector3<f64>,
+}
+
+impl Default for PanPose {
+    fn default() -> Self {
+        Self {
+            rotation: UnitQuaternion::identity(),
+            position: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            acceleration: Vector3::zeros(),
+        }
+    }
+}
+
+impl PanPose {
+    /// A still pan tilted by `pitch` about x then `roll` about y.
+    pub fn tilted(pitch: f64, roll: f64) -> Self {
+        Self { rotation: pitch_roll(pitch, roll), ..Self::default() }
+    }
+
+    /// Whether every number is finite.
+    pub fn is_finite(&self) -> bool {
+        self.rotation.coords.iter().chain(self.position.iter()).chain(self.velocity.iter()).all(|v| v.is_finite())
+            && self.acceleration.iter().all(|v| v.is_finite())
+    }
+}
+
+/// Rotation by `pitch` about x, then `roll` about y (the pan's convention).
+pub fn pitch_roll(pitch: f64, roll: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch) * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
+}
+
+/// Standard gravity (m/s²).
+pub const GRAVITY: f64 = 9.80665;
+
+/// The force per unit mass on the rice in the pan frame: gravity plus the
+/// inertial force of the pan's translation (3.6.2; the inertial force of
+/// its rotation is ignored, as in the thesis).
+pub fn force_in_pan(pose: &PanPose) -> Vector3<f64> {
+    let world = Vector3::new(0.0, 0.0, -GRAVITY) - pose.acceleration;
+    pose.rotation.inverse_transform_vector(&world)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_pan_dimensions() {
+        let p = Pan::thesis();
+        assert!((p.half_extent() - 0.1625).abs() < 1e-9);
+        let circle = std::f64::consts::PI * 0.1625f64.powi(2);
+        assert!((p.area() - circle).abs() / circle < 0.01);
+    }
+
+    #[test]
+    fn refuses_bad_shapes() {
+        let v = |x, y| Vector2::new(x, y);
+        let concave = [v(0., 0.), v(2., 0.), v(1., 0.5), v(2., 2.), v(0., 2.)];
+        assert_eq!(Pan::new(&concave, 0.1), Err(PanError::NotConvex));
+        assert_eq!(Pan::new(&[v(0., 0.), v(1., 1.), v(2., 2.)], 0.1), Err(PanError::Degenerate));
+        assert_eq!(Pan::new(&[v(0., 0.), v(1., 0.), v(0., 1.)], -1.0), Err(PanError::Size("side height")));
+        assert!(Pan::circle(f64::NAN, 0.1, 8).is_err());
+        // clockwise input is accepted and re-wound
+        assert!(Pan::new(&[v(0., 0.), v(0., 1.), v(1., 1.), v(1., 0.)], 0.1).is_ok());
+    }
+
+    #[test]
+    fn side_crossing_from_inside_and_outside() {
+        let v = |x, y| Vector2::new(x, y);
+        let p = Pan::new(&[v(-1., -1.), v(1., -1.), v(1., 1.), v(-1., 1.)], 0.5).unwrap();
+        let (s, n) = p.side_crossing(Vector3::new(0.0, 0.0, 0.2), Vector3::new(2.0, 0.0, 0.2)).unwrap();
+        assert!((s - 0.5).abs() < 1e-12 && (n - v(1., 0.)).norm() < 1e-12);
+        // from outside in
+        let (s, n) = p.side_crossing(Vector3::new(-3.0, 0.0, 0.2), Vector3::new(0.0, 0.0, 0.2)).unwrap();
+        assert!((s - 2.0 / 3.0).abs() < 1e-12 && (n - v(-1., 0.)).norm() < 1e-12);
+        // above the rim: no wall
+        assert!(p.side_crossing(Vector3::new(0.0, 0.0, 0.7), Vector3::new(2.0, 0.0, 0.7)).is_none());
+    }
+
+    #[test]
+    fn force_is_gravity_minus_pan_acceleration_in_the_pan_frame() {
+        let f = force_in_pan(&PanPose::default());
+        assert!((f - Vector3::new(0.0, 0.0, -GRAVITY)).norm() < 1e-12);
+        let tilted = PanPose::tilted(0.0, 20f64.to_radians());
+        let f = force_in_pan(&tilted);
+        // rolled about y by +20°: gravity has an x component in the pan frame
+        assert!((f.x.abs() - GRAVITY * 20f64.to_radians().sin()).abs() < 1e-9);
+        let mut falling = PanPose::default();
+        falling.acceleration = Vector3::new(0.0, 0.0, -2.0 * GRAVITY);
+        assert!(force_in_pan(&falling).z > 0.0);
+    }
+}

@@ -1,0 +1,204 @@
+//! Every constant of the model in one struct, with its default and why.
+//!
+//! The thesis gives its rules per frame and calls most constants
+//! "empirical". Each per-frame amount here is turned into a rate by
+//! dividing by [`Params::frame_time`], the frame time the thesis's system
+//! ran at, so the same parameters mean the same motion at any step size.
+
+use serde::{Deserialize, Serialize};
+
+/// Model parameters (SI units). A scene file overrides any of them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// The frame time the thesis's per-frame rules are converted from (s).
+    /// Default 1/300 s: its system ran at 297 FPS at 21²/23³ cells (table 4.1).
+    pub frame_time: f64,
+
+    // ---- inner region, the lattice model (2.2–2.13) ----
+    /// `T` (2.4): the largest semi-axis `a` of the deformation cylinder (m).
+    /// 5 cm, about three cells: rice moves as a broad front, not cell by cell.
+    pub t: f64,
+    /// `T'_1` (2.6): wall reaction per volume of rice at the wall (m per m³).
+    /// With 150, `a` reaches 0 when about 0.33 L lies against the wall the force
+    /// points at: a serving piles against the low side and then stops.
+    pub t1: f64,
+    /// `T'_2` (2.9): height of the cylinder per unit of force above kinetic
+    /// friction and per √volume, per frame (m per (m/s²·m^1.5)). 0.02 moves
+    /// two servings across the pan in about half a second on a 20° tilt.
+    pub t2: f64,
+    /// `μ` (2.9): static friction, the in-plane force (m/s²) below which the
+    /// rice does not move. 1.2 m/s²: about a 7° tilt, as cooked rice on steel.
+    pub mu: f64,
+    /// `μ'` (2.9): kinetic friction subtracted from the in-plane force (m/s²).
+    /// Below `μ` so that rice, once moving, keeps moving a little longer.
+    pub mu_kinetic: f64,
+    /// `ν` (2.2): how far ahead of the centroid, in units of `a`, the cylinder
+    /// sits. 0.8: just inside the front of the moving rice.
+    pub nu: f64,
+    /// `α` (2.14–2.16): the smallest height drawn; thinner cells are drawn
+    /// as 0 or `α` at random with `P = f/α`. 3 mm, about one grain.
+    pub alpha: f64,
+    /// `h_b` (2.6.1): height of the transition plate (m), below `α` so the plate
+    /// is drawn as scattered grains. 1.5 mm.
+    pub h_b: f64,
+    /// Tilt rate (rad/s) above which a tilt counts as sudden and the transition
+    /// plate is laid (2.6.1 gives no number). 2 rad/s.
+    pub plate_tilt_rate: f64,
+    /// `λ` (3.3): per-frame decay of the texture sliding velocity, 0 < λ < 1.
+    /// 0.95 per 1/300 s: the texture coasts for about 0.07 s.
+    pub lambda: f64,
+    /// Gain from the height changes (3.4, m²) to the texture velocity (m per
+    /// frame), 1/m. 10: a 1 cm change at a corner slides the texture ~1 mm a frame.
+    pub texture_gain: f64,
+
+    // ---- upper region, the existence probability field (3.3, 3.6) ----
+    /// `β` (3.16): scale of the ellipsoid's step. 1: the centre moves
+    /// ballistically with the group's velocity, as free particles do.
+    pub beta: f64,
+    /// `γ` (3.22–3.25): how far off a pan surface the centre is put after a
+    /// collision (m). 4 mm, a quarter cell.
+    pub gamma: f64,
+    /// `ε` (3.58, 3.69, 3.91): scale of the fitted ellipsoid's `a`. 1.
+    pub epsilon: f64,
+    /// `ζ` (3.59, 3.70, 3.92): scale of the fitted ellipsoid's `b`. 1.
+    pub zeta: f64,
+    /// `η` (3.7.3): heights above this (m) count when the rice's outline is
+    /// fitted; `η < l`. 3 mm: the outline of the rice, not of stray grains.
+    pub eta: f64,
+    /// `δ` (3.46, 3.84): conversion rate between particle volume and expected
+    /// volume. 1, as in the thesis's experiment.
+    pub delta: f64,
+    /// `D` (3.12): particle-volume detail, `α' = V_max / D`. 6, as in the thesis.
+    pub detail: u32,
+    /// Most particles made per conversion region per step (3.7.2). 12, as in the thesis.
+    pub max_particles_per_region: u32,
+    /// Radius of an outer particle's clump (m) (3.7.2: a constant). 1 cm.
+    pub particle_radius: f64,
+    /// Height over base radius of the partial-sphere deposit (3.7.4: `h_c ≤ r_c`). 0.5.
+    pub deposit_height_ratio: f64,
+    /// Smallest base radius of the deposit (m). 2 cm.
+    pub deposit_min_radius: f64,
+    /// World height (m, relative to the pan's rest centre) below which an outer
+    /// particle has left play (fallen to the floor). −0.8 m: a stove top.
+    pub floor_z: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            frame_time: 1.0 / 300.0,
+            t: 0.05,
+            t1: 150.0,
+            t2: 0.02,
+            mu: 1.2,
+            mu_kinetic: 0.9,
+            nu: 0.8,
+            alpha: 0.003,
+            h_b: 0.0015,
+            plate_tilt_rate: 2.0,
+            lambda: 0.95,
+            texture_gain: 10.0,
+            beta: 1.0,
+            gamma: 0.004,
+            epsilon: 1.0,
+            zeta: 1.0,
+            eta: 0.003,
+            delta: 1.0,
+            detail: 6,
+            max_particles_per_region: 12,
+            particle_radius: 0.01,
+            deposit_height_ratio: 0.5,
+            deposit_min_radius: 0.02,
+            floor_z: -0.8,
+        }
+    }
+}
+
+/// A parameter outside its documented range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter {name} = {value} is out of range: {range}")]
+pub struct ParamError {
+    /// The key.
+    pub name: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// The documented range.
+    pub range: &'static str,
+}
+
+impl Params {
+    /// Checks every documented range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let checks: [(&'static str, f64, bool, &'static str); 21] = [
+            ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
+            ("t", self.t, self.t >= 0.0, ">= 0"),
+            ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
+            ("t2", self.t2, self.t2 >= 0.0, ">= 0"),
+            ("mu", self.mu, self.mu >= 0.0, ">= 0"),
+            ("mu_kinetic", self.mu_kinetic, self.mu_kinetic >= 0.0, ">= 0"),
+            ("nu", self.nu, self.nu >= 0.0, ">= 0"),
+            ("alpha", self.alpha, self.alpha > 0.0, "> 0"),
+            ("h_b", self.h_b, self.h_b >= 0.0 && self.h_b < self.alpha, "0 <= h_b < alpha"),
+            ("plate_tilt_rate", self.plate_tilt_rate, self.plate_tilt_rate >= 0.0, ">= 0"),
+            ("lambda", self.lambda, self.lambda > 0.0 && self.lambda < 1.0, "0 < lambda < 1"),
+            ("texture_gain", self.texture_gain, self.texture_gain >= 0.0, ">= 0"),
+            ("beta", self.beta, self.beta >= 0.0 && self.beta <= 4.0, "0 to 4"),
+            ("gamma", self.gamma, self.gamma > 0.0, "> 0"),
+            ("epsilon", self.epsilon, self.epsilon > 0.0, "> 0"),
+            ("zeta", self.zeta, self.zeta > 0.0, "> 0"),
+            ("eta", self.eta, self.eta >= 0.0, ">= 0 (and below the cell size)"),
+            ("delta", self.delta, self.delta > 0.0, "> 0"),
+            ("particle_radius", self.particle_radius, self.particle_radius > 0.0, "> 0"),
+            ("deposit_height_ratio", self.deposit_height_ratio, self.deposit_height_ratio > 0.0
+                && self.deposit_height_ratio <= 1.0, "0 < ratio <= 1"),
+            ("deposit_min_radius", self.deposit_min_radius, self.deposit_min_radius > 0.0, "> 0"),
+        ];
+        for (name, value, ok, range) in checks {
+            if !ok || !value.is_finite() {
+                return Err(ParamError { name, value, range });
+            }
+        }
+        if self.detail == 0 || self.detail > 1000 {
+            return Err(ParamError { name: "detail", value: f64::from(self.detail), range: "1 to 1000" });
+        }
+        if self.max_particles_per_region == 0 {
+            return Err(ParamError { name: "max_particles_per_region", value: 0.0, range: ">= 1" });
+        }
+        if !self.floor_z.is_finite() || self.floor_z >= 0.0 {
+            return Err(ParamError { name: "floor_z", value: self.floor_z, range: "< 0" });
+        }
+        Ok(())
+    }
+
+    /// A per-frame decay factor turned into the factor for a step of `dt`.
+    pub fn per_frame_decay(&self, per_frame: f64, dt: f64) -> f64 {
+        per_frame.powf(dt / self.frame_time)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_ranges_are_checked() {
+        assert_eq!(Params::default().validate(), Ok(()));
+        let bad = Params { lambda: 1.0, ..Params::default() };
+        assert_eq!(bad.validate().unwrap_err().name, "lambda");
+        let bad = Params { h_b: 0.004, ..Params::default() };
+        assert_eq!(bad.validate().unwrap_err().name, "h_b");
+        let bad = Params { detail: 0, ..Params::default() };
+        assert_eq!(bad.validate().unwrap_err().name, "detail");
+        let bad = Params { gamma: f64::NAN, ..Params::default() };
+        assert_eq!(bad.validate().unwrap_err().name, "gamma");
+    }
+
+    #[test]
+    fn decay_per_frame_composes_over_steps() {
+        let p = Params::default();
+        let one = p.per_frame_decay(0.9, p.frame_time);
+        let halves = p.per_frame_decay(0.9, p.frame_time / 2.0).powi(2);
+        assert!((one - 0.9).abs() < 1e-12 && (halves - 0.9).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,88 @@
+//! The outer region (3.4, 3.5): free-falling clumps of rice that do not
+//! interact, in the world frame (relative to the pan's rest position).
+
+use nalgebra::Vector3;
+
+use super::pan::GRAVITY;
+
+/// One outer particle `Q`: a clump of grains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle {
+    /// Centre `C_Q`, world frame (m).
+    pub position: Vector3<f64>,
+    /// Velocity `v_Q` (m/s).
+    pub velocity: Vector3<f64>,
+    /// Volume `V_Q` (m³).
+    pub volume: f64,
+    /// Radius `r_Q` of the clump (m).
+    pub radius: f64,
+}
+
+/// The outer particles.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    /// Those in flight.
+    pub list: Vec<Particle>,
+}
+
+impl Particles {
+    /// Volume in flight.
+    pub fn volume(&self) -> f64 {
+        self.list.iter().map(|p| p.volume).sum()
+    }
+
+    /// Free fall over `dt` (exact for constant gravity); returns the volume
+    /// that fell below `floor_z` and left play.
+    pub fn step(&mut self, dt: f64, floor_z: f64) -> f64 {
+        let g = Vector3::new(0.0, 0.0, -GRAVITY);
+        let mut spilled = 0.0;
+        self.list.retain_mut(|p| {
+            p.position += p.velocity * dt + g * (0.5 * dt * dt);
+            p.velocity += g * dt;
+            if p.position.z < floor_z {
+                spilled += p.volume;
+                false
+            } else {
+                true
+            }
+        });
+        spilled
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn free_fall_is_exact_at_any_step() {
+        for dt in [1.0f64 / 30.0, 1.0 / 960.0] {
+            let mut ps = Particles::default();
+            ps.list.push(Particle {
+                position: Vector3::zeros(),
+                velocity: Vector3::new(1.0, 0.0, 3.0),
+                volume: 1e-6,
+                radius: 0.01,
+            });
+            let steps = (0.3 / dt).round() as usize;
+            for _ in 0..steps {
+                ps.step(dt, -10.0);
+            }
+            let t = steps as f64 * dt;
+            let p = ps.list[0].position;
+            assert!((p.z - (3.0 * t - 0.5 * GRAVITY * t * t)).abs() < 1e-12);
+            assert!((p.x - t).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn below_the_floor_is_spilled() {
+        let mut ps = Particles::default();
+        ps.list.push(Particle { position: Vector3::new(0.0, 0.0, -0.79), velocity: Vector3::new(0.0, 0.0, -1.0), volume: 2e-6, radius: 0.01 });
+        ps.list.push(Particle { position: Vector3::zeros(), velocity: Vector3::zeros(), volume: 1e-6, radius: 0.01 });
+        let s = ps.step(0.05, -0.8);
+        assert_eq!(s, 2e-6);
+        assert_eq!(ps.list.len(), 1);
+        assert_eq!(ps.volume(), 1e-6);
+    }
+}

@@ -1,0 +1,485 @@
+//! The upper region: the existence probability field (3.3).
+//!
+//! A 3D grid fixed to the pan with the heightfield's spacing `l`, its XY
+//! cells aligned with the heightfield's (one cell of margin on every side),
+//! the pan bottom on the boundary between layers 0 and 1, and the rest of
+//! the layers above as headroom `L_up`. The outer layer of cells on each of
+//! the six faces is a conversion region `B_1..B_6` (3.15).
+//!
+//! Each cell stores its expected volume `E = E_up·f` (3.6) directly, so
+//! `f = E/E_up` and `E_up = ΣE` (3.7). Work is limited to the bounding box of
+//! occupied cells plus the cells a hypersurface touches.
+
+use nalgebra::{Vector2, Vector3};
+use rand::Rng;
+
+use super::heightfield::Heightfield;
+use super::pan::Pan;
+
+/// Cell labels (3.26): where a cell lies relative to the pan.
+pub mod label {
+    /// Over the bottom, inside the pan's cylinder, below the rim.
+    pub const INSIDE: u8 = 0;
+    /// Over the bottom, above the rim.
+    pub const ABOVE: u8 = 1;
+    /// Outside the bottom polygon in XY.
+    pub const OUTSIDE: u8 = 2;
+    /// Over the bottom polygon in XY, below the bottom.
+    pub const BELOW: u8 = 3;
+}
+
+/// An axis-aligned box of cell indices, inclusive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CellBox {
+    /// Lowest indices.
+    pub lo: [usize; 3],
+    /// Highest indices.
+    pub hi: [usize; 3],
+}
+
+impl CellBox {
+    /// The smallest box holding both.
+    pub fn union(self, o: Self) -> Self {
+        Self { lo: [0, 1, 2].map(|i| self.lo[i].min(o.lo[i])), hi: [0, 1, 2].map(|i| self.hi[i].max(o.hi[i])) }
+    }
+
+    fn grow(b: Option<Self>, i: [usize; 3]) -> Self {
+        match b {
+            None => Self { lo: i, hi: i },
+            Some(b) => b.union(Self { lo: i, hi: i }),
+        }
+    }
+}
+
+/// The existence probability field.
+#[derive(Debug, Clone)]
+pub struct ProbabilityField {
+    /// Cells along x, y, z.
+    pub dims: [usize; 3],
+    /// Spacing (m).
+    pub l: f64,
+    /// Centre of cell (0, 0, 0) in the pan frame.
+    pub origin: Vector3<f64>,
+    /// Expected volume per cell (m³ × δ).
+    pub e: Vec<f64>,
+    /// Label per cell (see [`label`]).
+    pub labels: Vec<u8>,
+    /// `E_up`, kept exact: what the cells must hold.
+    pub e_up: f64,
+    occupied: Option<CellBox>,
+}
+
+/// The six conversion regions: (axis, at the high end?). Inward normals
+/// (3.15) are `+axis` for the low faces and `−axis` for the high ones.
+pub const FACES: [(usize, bool); 6] = [(0, false), (0, true), (1, false), (1, true), (2, false), (2, true)];
+
+impl ProbabilityField {
+    /// A field of `nz` layers over the heightfield `hf` (its XY has
+    /// `hf.n + 2` cells).
+    pub fn new(pan: &Pan, hf: &Heightfield, nz: usize) -> Self {
+        let n = hf.n + 2;
+        let dims = [n, n, nz.max(3)];
+        let l = hf.l;
+        let half = (n as f64 - 1.0) / 2.0;
+        let origin = Vector3::new(-half * l, -half * l, -0.5 * l);
+        let count = dims[0] * dims[1] * dims[2];
+        let mut f = Self { dims, l, origin, e: vec![0.0; count], labels: vec![0; count], e_up: 0.0, occupied: None };
+        for c in 0..count {
+            f.labels[c] = label_of(pan, f.centre(c));
+        }
+        f
+    }
+
+    /// The flat index of cell (i, j, k).
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        (k * self.dims[1] + j) * self.dims[0] + i
+    }
+
+    /// The (i, j, k) of a flat index.
+    pub fn ijk(&self, c: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.dims;
+        [c % nx, (c / nx) % ny, c / (nx * ny)]
+    }
+
+    /// Centre `M_IJK` of a cell, pan frame.
+    pub fn centre(&self, c: usize) -> Vector3<f64> {
+        let [i, j, k] = self.ijk(c);
+        self.origin + Vector3::new(i as f64, j as f64, k as f64) * self.l
+    }
+
+    /// The cell holding point `p` (pan frame), if inside the field.
+    pub fn cell_at(&self, p: Vector3<f64>) -> Option<[usize; 3]> {
+        let rel = (p - self.origin) / self.l;
+        let mut out = [0; 3];
+        for a in 0..3 {
+            let v = (rel[a] + 0.5).floor();
+            if !(v >= 0.0 && v < self.dims[a] as f64) {
+                return None;
+            }
+            out[a] = v as usize;
+        }
+        Some(out)
+    }
+
+    /// Whether `p` lies in the field's interior (not in a conversion region).
+    pub fn in_interior(&self, p: Vector3<f64>) -> bool {
+        self.cell_at(p).is_some_and(|c| (0..3).all(|a| c[a] > 0 && c[a] + 1 < self.dims[a]))
+    }
+
+    /// Whether `p` lies anywhere in the field (conversion regions included).
+    pub fn contains(&self, p: Vector3<f64>) -> bool {
+        self.cell_at(p).is_some()
+    }
+
+    /// The label of the point `p` (3.26), for the hypersurface's centre.
+    pub fn label_at(&self, pan: &Pan, p: Vector3<f64>) -> u8 {
+        label_of(pan, p)
+    }
+
+    /// The conversion region a cell belongs to (the first face of [`FACES`]
+    /// it lies on), or `None` for interior cells.
+    pub fn region_of(&self, c: usize) -> Option<usize> {
+        let ijk = self.ijk(c);
+        FACES.iter().position(|&(a, high)| if high { ijk[a] + 1 == self.dims[a] } else { ijk[a] == 0 })
+    }
+
+    /// The box of cells holding rice, if any.
+    pub fn occupied(&self) -> Option<CellBox> {
+        self.occupied
+    }
+
+    /// Whether the field holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.occupied.is_none()
+    }
+
+    /// Iterates the flat indices of a box.
+    pub fn cells_in(&self, b: CellBox) -> impl Iterator<Item = usize> + '_ {
+        (b.lo[2]..=b.hi[2]).flat_map(move |k| {
+            (b.lo[1]..=b.hi[1]).flat_map(move |j| (b.lo[0]..=b.hi[0]).map(move |i| self.index(i, j, k)))
+        })
+    }
+
+    /// `N_e` (3.17): cells with `E > 0`.
+    pub fn occupied_count(&self) -> usize {
+        self.occupied.map_or(0, |b| self.cells_in(b).filter(|&c| self.e[c] > 0.0).count())
+    }
+
+    /// The centroid `G_E` (3.8), pan frame.
+    pub fn centroid(&self) -> Option<Vector3<f64>> {
+        let b = self.occupied?;
+        let (mut w, mut s) = (0.0, Vector3::zeros());
+        for c in self.cells_in(b) {
+            if self.e[c] > 0.0 {
+                w += self.e[c];
+                s += self.centre(c) * self.e[c];
+            }
+        }
+        (w > 0.0).then(|| s / w)
+    }
+
+    /// Adds `amount` to cell `c`.
+    pub fn add(&mut self, c: usize, amount: f64) {
+        if amount > 0.0 {
+            self.e[c] += amount;
+            self.e_up += amount;
+            self.occupied = Some(CellBox::grow(self.occupied, self.ijk(c)));
+        }
+    }
+
+    /// Relaxes the field toward a uniform density over `targets` for `dt`
+    /// (3.16–3.17 as a rate, like the lattice model): `E ← e^{−λdt}E +
+    /// (1 − e^{−λdt})·E_up/N_t` on the targets, with `λ = (N_t/N_e)/frame_time`
+    /// (the thesis's per-frame density `w = E_up/N_e` over `N_t` cells).
+    pub fn relax_toward(&mut self, targets: &[usize], dt: f64, frame_time: f64) {
+        let (Some(occ), false) = (self.occupied, targets.is_empty()) else { return };
+        let n_e = self.occupied_count().max(1) as f64;
+        let lambda_dt = ((targets.len() as f64 / n_e) * dt / frame_time).min(700.0);
+        let keep = (-lambda_dt).exp();
+        let each = (1.0 - keep) * self.e_up / targets.len() as f64;
+        let mut bbox = occ;
+        for &t in targets {
+            bbox = bbox.union(CellBox { lo: self.ijk(t), hi: self.ijk(t) });
+        }
+        let cells: Vec<usize> = self.cells_in(bbox).collect();
+        for &c in &cells {
+            self.e[c] *= keep;
+        }
+        for &t in targets {
+            self.e[t] += each;
+        }
+        self.settle(&cells);
+    }
+
+    /// After a change over `cells`: flushes values too small to matter into
+    /// the largest cell (so `N_e` does not count dust), rebuilds the occupied
+    /// box and rescales to exactly `E_up`.
+    pub fn settle(&mut self, cells: &[usize]) {
+        let floor = self.e_up * 1e-12;
+        let mut dust = 0.0;
+        let mut largest: Option<usize> = None;
+        let mut bbox: Option<CellBox> = None;
+        for &c in cells {
+            let v = self.e[c];
+            if v <= 0.0 {
+                self.e[c] = 0.0;
+                continue;
+            }
+            if v < floor {
+                dust += v;
+                self.e[c] = 0.0;
+                continue;
+            }
+            if largest.is_none_or(|m| self.e[m] < v) {
+                largest = Some(c);
+            }
+            bbox = Some(CellBox::grow(bbox, self.ijk(c)));
+        }
+        if let Some(m) = largest {
+            self.e[m] += dust;
+        }
+        self.occupied = bbox;
+        self.rescale();
+    }
+
+    /// Rescales the cells to hold exactly `E_up`; an empty field has `E_up = 0`.
+    fn rescale(&mut self) {
+        let Some(b) = self.occupied else {
+            self.e_up = 0.0;
+            return;
+        };
+        let cells: Vec<usize> = self.cells_in(b).collect();
+        let held: f64 = cells.iter().map(|&c| self.e[c]).sum();
+        if held > 0.0 {
+            let k = self.e_up / held;
+            for c in cells {
+                self.e[c] *= k;
+            }
+        } else {
+            self.e_up = 0.0;
+            self.occupied = None;
+        }
+    }
+
+    /// Removes everything in cells `cells`, returning what they held.
+    pub fn take(&mut self, cells: &[usize]) -> f64 {
+        let mut taken = 0.0;
+        for &c in cells {
+            taken += std::mem::take(&mut self.e[c]);
+        }
+        if taken > 0.0 {
+            self.e_up = (self.e_up - taken).max(0.0);
+            if let Some(b) = self.occupied {
+                let all: Vec<usize> = self.cells_in(b).collect();
+                self.settle(&all);
+            }
+        }
+        taken
+    }
+
+    /// Empties the field, returning what it held.
+    pub fn take_all(&mut self) -> f64 {
+        let Some(b) = self.occupied else { return 0.0 };
+        let all: Vec<usize> = self.cells_in(b).collect();
+        for c in all {
+            self.e[c] = 0.0;
+        }
+        self.occupied = None;
+        std::mem::take(&mut self.e_up)
+    }
+
+    /// Occupied cells of conversion region `face`.
+    pub fn region_cells(&self, face: usize) -> Vec<usize> {
+        let Some(b) = self.occupied else { return Vec::new() };
+        let (axis, high) = FACES[face];
+        let layer = if high { self.dims[axis] - 1 } else { 0 };
+        if b.lo[axis] > layer || b.hi[axis] < layer {
+            return Vec::new();
+        }
+        let mut slab = b;
+        slab.lo[axis] = layer;
+        slab.hi[axis] = layer;
+        self.cells_in(slab).filter(|&c| self.e[c] > 0.0 && self.region_of(c) == Some(face)).collect()
+    }
+
+    /// The drawn volume per occupied cell (3.9–3.14): `V_max = l³`,
+    /// `α' = V_max/D`, `d = ⌊E/α'⌋`; the cell shows `(d+1)α'` with probability
+    /// `(E − dα')/α'`, else `dα'`; at most `V_max`. Cells drawing 0 are left out.
+    pub fn drawn_volumes(&self, rng: &mut impl Rng, detail: u32, delta: f64) -> Vec<(usize, f64)> {
+        let v_max = self.l.powi(3);
+        let unit = v_max / f64::from(detail.max(1));
+        let Some(b) = self.occupied else { return Vec::new() };
+        let mut out = Vec::new();
+        for c in self.cells_in(b) {
+            let e = self.e[c] / delta;
+            if e <= 0.0 {
+                continue;
+            }
+            let v = if e >= v_max { v_max } else { drawn_volume(e, unit, rng.random::<f64>()) };
+            if v > 0.0 {
+                out.push((c, v.min(v_max)));
+            }
+        }
+        out
+    }
+
+    /// The heightfield column (i+1, j+1) of heightfield cell `hc`.
+    pub fn column_of(&self, hf: &Heightfield, hc: usize) -> (usize, usize) {
+        (hc % hf.n + 1, hc / hf.n + 1)
+    }
+
+    /// Writes the heights into the field column by column (3.85–3.89): per
+    /// cell `k = ⌊f/l⌋` full cells of `l³` from the bottom up and one partial
+    /// cell holding the rest, all scaled by `δ`. Rice taller than the field's
+    /// headroom is stacked into its top interior layer.
+    pub fn write_columns(&mut self, hf: &Heightfield, heights: &[f64], delta: f64) {
+        let cells = self.l * self.l;
+        let top = self.dims[2] - 2;
+        for &hc in hf.inside_cells() {
+            let f = heights[hc];
+            if f <= 0.0 {
+                continue;
+            }
+            let (i, j) = self.column_of(hf, hc);
+            let full = (f / self.l).floor();
+            let mut left = f * cells;
+            let mut n = 0usize;
+            while left > 0.0 {
+                let k = (1 + n).min(top);
+                let put = if (n as f64) < full && k < top { self.l.powi(3).min(left) } else { left };
+                let c = self.index(i, j, k);
+                self.add(c, put * delta);
+                left -= put;
+                n += 1;
+            }
+        }
+    }
+
+    /// The cells of each heightfield column from the bottom up to the one
+    /// holding the surface (`n = 0..=⌊f/l⌋`, 3.101).
+    pub fn cells_below_surface(&self, hf: &Heightfield) -> Vec<(usize, Vec<usize>)> {
+        let top = self.dims[2] - 1;
+        hf.inside_cells()
+            .iter()
+            .map(|&hc| {
+                let (i, j) = self.column_of(hf, hc);
+                let k_top = (1 + (hf.heights[hc] / self.l).floor() as usize).min(top);
+                (hc, (1..=k_top).map(|k| self.index(i, j, k)).collect())
+            })
+            .collect()
+    }
+}
+
+/// (3.11–3.14) for one cell, with `u` a uniform draw in [0, 1).
+pub fn drawn_volume(e: f64, unit: f64, u: f64) -> f64 {
+    let d = (e / unit).floor();
+    let p = (e - d * unit) / unit;
+    if u < p { (d + 1.0) * unit } else { d * unit }
+}
+
+fn label_of(pan: &Pan, p: Vector3<f64>) -> u8 {
+    if !pan.contains(Vector2::new(p.x, p.y)) {
+        label::OUTSIDE
+    } else if p.z < 0.0 {
+        label::BELOW
+    } else if p.z < pan.height {
+        label::INSIDE
+    } else {
+        label::ABOVE
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field() -> (Pan, Heightfield, ProbabilityField) {
+        let pan = Pan::thesis();
+        let hf = Heightfield::new(&pan, 21, false);
+        let f = ProbabilityField::new(&pan, &hf, 23);
+        (pan, hf, f)
+    }
+
+    #[test]
+    fn layout_aligns_with_the_heightfield_and_the_bottom() {
+        let (_, hf, f) = field();
+        assert_eq!(f.dims, [23, 23, 23]);
+        // heightfield cell (0, 0) sits over field column (1, 1)
+        let c = f.index(1, 1, 1);
+        assert!((f.centre(c).xy() - hf.centres[0]).norm() < 1e-12);
+        // layer 1 spans [0, l] above the bottom; layer 0 is below it
+        assert!((f.centre(c).z - 0.5 * f.l).abs() < 1e-12);
+        assert!(f.centre(f.index(1, 1, 0)).z < 0.0);
+        assert_eq!(f.cell_at(Vector3::new(0.0, 0.0, 1e-6)), Some([11, 11, 1]));
+        assert!(f.in_interior(Vector3::new(0.0, 0.0, 0.1)));
+        assert!(!f.in_interior(Vector3::new(0.0, 0.0, -0.001)));
+        assert!(f.contains(Vector3::new(0.0, 0.0, -0.001)));
+    }
+
+    #[test]
+    fn labels_follow_the_pan() {
+        let (pan, _, f) = field();
+        let at = |x: f64, y: f64, z: f64| f.label_at(&pan, Vector3::new(x, y, z));
+        assert_eq!(at(0.0, 0.0, 0.03), label::INSIDE);
+        assert_eq!(at(0.0, 0.0, 0.1), label::ABOVE);
+        assert_eq!(at(0.17, 0.0, 0.03), label::OUTSIDE);
+        assert_eq!(at(0.0, 0.0, -0.005), label::BELOW);
+        // no interior cell is outside the pan's XY except the margin ring
+        let c = f.index(0, 11, 5);
+        assert_eq!(f.labels[c], label::OUTSIDE);
+    }
+
+    #[test]
+    fn regions_and_inward_normals() {
+        let (_, _, f) = field();
+        assert_eq!(f.region_of(f.index(0, 5, 5)), Some(0));
+        assert_eq!(f.region_of(f.index(22, 5, 5)), Some(1));
+        assert_eq!(f.region_of(f.index(5, 5, 0)), Some(4));
+        assert_eq!(f.region_of(f.index(5, 5, 22)), Some(5));
+        assert_eq!(f.region_of(f.index(0, 0, 0)), Some(0)); // edges go to the first face
+        assert_eq!(f.region_of(f.index(5, 5, 5)), None);
+    }
+
+    #[test]
+    fn drawn_volume_rule_by_hand() {
+        let unit = 1.0;
+        assert_eq!(drawn_volume(2.25, unit, 0.1), 3.0);
+        assert_eq!(drawn_volume(2.25, unit, 0.3), 2.0);
+        assert_eq!(drawn_volume(0.5, unit, 0.49), 1.0);
+        assert_eq!(drawn_volume(0.5, unit, 0.51), 0.0);
+    }
+
+    #[test]
+    fn relaxing_moves_mass_and_conserves_it() {
+        let (_, _, mut f) = field();
+        let a = f.index(5, 5, 5);
+        let b = f.index(10, 10, 10);
+        f.add(a, 1e-4);
+        for _ in 0..200 {
+            f.relax_toward(&[b], 1.0 / 240.0, 1.0 / 300.0);
+        }
+        assert!((f.e_up - 1e-4).abs() < 1e-20);
+        assert!(f.e[b] > 0.999e-4);
+        let g = f.centroid().unwrap();
+        assert!((g - f.centre(b)).norm() < 1e-3);
+    }
+
+    #[test]
+    fn columns_hold_the_heightfield_volume() {
+        let (_, mut hf, mut f) = field();
+        hf.fill_flat(1.2e-3);
+        hf.heights[220] = 0.05; // a tall column: 3 full cells and a partial one
+        hf.volume = hf.height_volume();
+        let heights = hf.heights.clone();
+        f.write_columns(&hf, &heights, 1.0);
+        assert!((f.e_up - hf.volume).abs() < 1e-15);
+        let (i, j) = f.column_of(&hf, 220);
+        let l3 = f.l.powi(3);
+        for k in 1..=3 {
+            assert!((f.e[f.index(i, j, k)] - l3).abs() < 1e-18);
+        }
+        let rest = 0.05 * f.l * f.l - 3.0 * l3;
+        assert!((f.e[f.index(i, j, 4)] - rest).abs() < 1e-18);
+        assert_eq!(f.e[f.index(i, j, 5)], 0.0);
+    }
+}
