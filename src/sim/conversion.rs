@@ -50,7 +50,8 @@ pub fn fit_particles(centres: &[Vector3<f64>], radii: &[f64], up: Vector3<f64>, 
             let up = up.try_normalize(1e-15).unwrap_or_else(Vector3::z);
             let u = any_perpendicular(up);
             let v = up.cross(&u);
-            let flat: Vec<Vector2<f64>> = centres.iter().map(|c| Vector2::new((c - o).dot(&u), (c - o).dot(&v))).collect();
+            let flat: Vec<Vector2<f64>> =
+                centres.iter().map(|c| Vector2::new((c - o).dot(&u), (c - o).dot(&v))).collect();
             let hull = convex_hull::graham_scan(&flat);
             let far = hull.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).unwrap_or_else(Vector2::zeros);
             let a1 = far.norm();
@@ -137,12 +138,7 @@ pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield) -> Option<La
 /// The particles one conversion region emits (3.84): volumes summing to
 /// `taken/δ`, a random count of 1 to `max_particles_per_region`, each at a
 /// random occupied cell's centre (field frame), with a constant radius.
-pub fn split_region(
-    taken: f64,
-    cells: &[Vector3<f64>],
-    rng: &mut impl Rng,
-    p: &Params,
-) -> Vec<(Vector3<f64>, f64)> {
+pub fn split_region(taken: f64, cells: &[Vector3<f64>], rng: &mut impl Rng, p: &Params) -> Vec<(Vector3<f64>, f64)> {
     if cells.is_empty() || !(taken > 0.0) {
         return Vec::new();
     }
@@ -152,7 +148,13 @@ pub fn split_region(
 }
 
 /// A particle from the field frame into the world.
-pub fn to_world(pos_field: Vector3<f64>, velocity_world: Vector3<f64>, volume: f64, radius: f64, pose: (&Matrix3<f64>, Vector3<f64>)) -> Particle {
+pub fn to_world(
+    pos_field: Vector3<f64>,
+    velocity_world: Vector3<f64>,
+    volume: f64,
+    radius: f64,
+    pose: (&Matrix3<f64>, Vector3<f64>),
+) -> Particle {
     let (r, origin) = pose;
     Particle { position: r * pos_field + origin, velocity: velocity_world, volume, radius }
 }
@@ -176,7 +178,13 @@ mod tests {
     #[test]
     fn two_particles_span_their_segment() {
         let p = Params::default();
-        let e = fit_particles(&[Vector3::new(-0.05, 0.0, 0.1), Vector3::new(0.05, 0.0, 0.1)], &[0.02, 0.04], Vector3::z(), &p, L);
+        let e = fit_particles(
+            &[Vector3::new(-0.05, 0.0, 0.1), Vector3::new(0.05, 0.0, 0.1)],
+            &[0.02, 0.04],
+            Vector3::z(),
+            &p,
+            L,
+        );
         assert!((e.centre - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-12);
         assert!((e.axes[0] - 0.05).abs() < 1e-12 && (e.axes[1] - 0.03).abs() < 1e-12);
         assert!((e.basis.column(0).x.abs() - 1.0).abs() < 1e-12);

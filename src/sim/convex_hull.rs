@@ -14,11 +14,7 @@ pub fn graham_scan(points: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
     rest.sort_by(|a, b| {
         let (da, db) = (a - pivot, b - pivot);
         let cross = da.x * db.y - da.y * db.x;
-        if cross.abs() > 1e-300 {
-            0.0f64.total_cmp(&cross)
-        } else {
-            da.norm_squared().total_cmp(&db.norm_squared())
-        }
+        if cross.abs() > 1e-300 { 0.0f64.total_cmp(&cross) } else { da.norm_squared().total_cmp(&db.norm_squared()) }
     });
     rest.dedup_by(|a, b| (*a - *b).norm_squared() == 0.0);
     let mut hull = vec![pivot];

@@ -69,9 +69,8 @@ impl Heightfield {
         let n = n.max(1);
         let l = 2.0 * pan.half_extent() / n as f64;
         let half = (n as f64 - 1.0) / 2.0;
-        let centres: Vec<Vector2<f64>> = (0..n * n)
-            .map(|c| Vector2::new(((c % n) as f64 - half) * l, ((c / n) as f64 - half) * l))
-            .collect();
+        let centres: Vec<Vector2<f64>> =
+            (0..n * n).map(|c| Vector2::new(((c % n) as f64 - half) * l, ((c / n) as f64 - half) * l)).collect();
         let inside: Vec<bool> = centres.iter().map(|&m| pan.contains(m)).collect();
         let wall: Vec<bool> = centres.iter().zip(&inside).map(|(&m, &i)| i && pan.touches_wall(m, l)).collect();
         let quads = (n.saturating_sub(1)).pow(2);
@@ -85,8 +84,10 @@ impl Heightfield {
             wall,
             centres,
             volume: 0.0,
-            texture: texture_sliding
-                .then(|| TextureSliding { offsets: vec![Vector2::zeros(); quads], velocities: vec![Vector2::zeros(); quads] }),
+            texture: texture_sliding.then(|| TextureSliding {
+                offsets: vec![Vector2::zeros(); quads],
+                velocities: vec![Vector2::zeros(); quads],
+            }),
             last_centroid: None,
         }
     }
@@ -126,18 +127,25 @@ impl Heightfield {
     }
 
     /// `|F'_n|` (2.5–2.8): the part of the wall reaction against the force
-    /// direction `dir`, from the volume and centroid of the wall cells.
-    /// Only rice at the wall the force pushes into reacts (cos ψ > 0); the
-    /// thesis's `|F'_n|` would also brake rice lying at the opposite wall.
+    /// direction `dir`, from the rice in the wall cells.
+    ///
+    /// The thesis takes `|F_n| = T'_1 V_side` pointing at the wall rice's
+    /// centroid `G_side`. That counts rice lying evenly around the whole wall
+    /// (a flat layer) as a full reaction in an arbitrary direction, so a flat
+    /// layer could never start sliding. Here each wall cell pushes along its
+    /// own outward direction, `F_n = T'_1 Σ f l² m̂`, which equals the thesis's
+    /// value when the wall rice lies together and cancels when it lies evenly;
+    /// only a reaction against the force counts (cos ψ > 0).
     pub fn wall_reaction(&self, dir: Vector2<f64>, params: &Params) -> f64 {
-        let side = self.wall_cells.iter().map(|&c| (self.heights[c], self.centres[c]));
-        let v_side = self.wall_cells.iter().map(|&c| self.heights[c]).sum::<f64>() * self.l * self.l;
-        let Some(g_side) = weighted_centroid(side) else { return 0.0 };
-        if g_side.norm() < 1e-12 {
-            return 0.0;
-        }
-        let cos_psi = g_side.normalize().dot(&dir);
-        params.t1 * v_side * cos_psi.max(0.0)
+        let l2 = self.l * self.l;
+        let f_n: Vector2<f64> = self
+            .wall_cells
+            .iter()
+            .filter(|&&c| self.heights[c] > 0.0)
+            .map(|&c| self.centres[c].try_normalize(1e-12).unwrap_or_else(Vector2::zeros) * (self.heights[c] * l2))
+            .sum::<Vector2<f64>>()
+            * params.t1;
+        f_n.dot(&dir).max(0.0)
     }
 
     /// One step of the lattice model (2.2–2.13) under the in-plane force `f_b`
@@ -158,8 +166,11 @@ impl Heightfield {
             return InnerStep::default();
         };
         let dir = f_b / force;
-        // (2.4)
+        // (2.4); a cylinder narrower than a cell cannot be laid on the
+        // lattice (it would squeeze the rice into one column): below `l` it
+        // counts as the thesis's a = 0, rice at rest against the wall.
         let a = (params.t - self.wall_reaction(dir, params)).max(0.0);
+        let a = if a < self.l { 0.0 } else { a };
         // (2.9), per frame → per second
         let b_rate = params.t2 * (force - params.mu_kinetic).max(0.0) * self.volume.sqrt() / params.frame_time;
         if a <= 0.0 || b_rate <= 0.0 {
@@ -363,12 +374,16 @@ mod tests {
         let mut h = Heightfield::new(&square_pan(), 4, false);
         let p = Params::default();
         h.heights[7] = 0.01; // (0.075, -0.025): a wall cell on +x
-        // V_side = 0.01·0.05² = 2.5e-5; force along +x: cos ψ = 0.075/|(0.075,-0.025)|
+        // one cell: the thesis's value, V_side = 0.01·0.05² = 2.5e-5,
+        // force along +x: cos ψ = 0.075/|(0.075,-0.025)|
         let cos = 0.075 / (0.075f64.powi(2) + 0.025f64.powi(2)).sqrt();
         let r = h.wall_reaction(Vector2::new(1.0, 0.0), &p);
         assert!((r - p.t1 * 2.5e-5 * cos).abs() < 1e-12);
         // pushing away from that wall: no reaction
         assert_eq!(h.wall_reaction(Vector2::new(-1.0, 0.0), &p), 0.0);
+        // the same rice on the opposite wall cell cancels it
+        h.heights[8] = 0.01; // (-0.075, 0.025)
+        assert!(h.wall_reaction(Vector2::new(1.0, 0.0), &p).abs() < 1e-15);
     }
 
     #[test]

@@ -41,9 +41,7 @@ impl Ellipsoid {
 
     /// Half the extent along each world axis of the field frame.
     pub fn half_extent(&self) -> Vector3<f64> {
-        Vector3::from_fn(|r, _| {
-            (0..3).map(|i| (self.axes[i] * self.basis[(r, i)]).powi(2)).sum::<f64>().sqrt()
-        })
+        Vector3::from_fn(|r, _| (0..3).map(|i| (self.axes[i] * self.basis[(r, i)]).powi(2)).sum::<f64>().sqrt())
     }
 
     /// The six tips `O_e ± a e_a, ± b e_b, ± c e_c` (3.27–3.32).

@@ -137,7 +137,9 @@ impl Scene {
 
     /// Checks every value; the simulator only runs validated scenes.
     pub fn validate(&self) -> Result<Pan, SceneError> {
-        let range = |key, value: f64, ok: bool, range| if ok && value.is_finite() { Ok(()) } else { Err(SceneError::Range { key, value, range }) };
+        let range = |key, value: f64, ok: bool, range| {
+            if ok && value.is_finite() { Ok(()) } else { Err(SceneError::Range { key, value, range }) }
+        };
         range("rice_volume", self.rice_volume, self.rice_volume >= 0.0, ">= 0 m³")?;
         let n = self.heightfield_cells as f64;
         range("heightfield_cells", n, (1.0..=200.0).contains(&n), "1 to 200")?;
@@ -424,6 +426,7 @@ impl Simulator {
         if force.z <= 0.0 {
             self.land();
         }
+        self.flush_dust(force, &pose);
         let t4 = self.clock();
         if let Some(ps) = self.particles.as_mut() {
             self.spilled += ps.step(dt, self.scene.params.floor_z);
@@ -548,8 +551,7 @@ impl Simulator {
     }
 
     /// Upper → inner (3.7.4, 3.100–3.106): the expectation at or below the
-    /// heightfield's surface lands as a partial-sphere deposit. Dust left in
-    /// the field (below 1e-12 of the rice) lands with it.
+    /// heightfield's surface lands as a partial-sphere deposit.
     fn land(&mut self) {
         let Some(field) = self.field.as_mut() else { return };
         if field.is_empty() {
@@ -561,13 +563,38 @@ impl Simulator {
             self.inner.deposit(landing.taken / p.delta, landing.centre, r_c, p.deposit_height_ratio);
             self.counts.upper_to_inner += 1;
         }
-        if field.e_up > 0.0 && field.e_up / p.delta < 1e-12 * self.scene.rice_volume.max(1e-300) {
-            let dust = field.take_all() / p.delta;
-            let centre = self.inner.centroid().unwrap_or_else(Vector2::zeros);
-            self.inner.deposit(dust, centre, p.deposit_min_radius, p.deposit_height_ratio);
-        }
         if field.is_empty() {
             self.upper = None;
+        }
+    }
+
+    /// The field's last dust (below [`Params::dust_fraction`] of the scene's rice) would decay
+    /// forever under the exponential relaxation: it lands if the force points
+    /// into the pan, else leaves as one last particle (or is spilled).
+    fn flush_dust(&mut self, force: Vector3<f64>, pose: &PanPose) {
+        let Some(field) = self.field.as_mut() else { return };
+        let p = &self.scene.params;
+        let in_play = self.inner.volume + field.e_up / p.delta + self.particles.as_ref().map_or(0.0, Particles::volume);
+        if field.is_empty() || field.e_up / p.delta >= p.dust_fraction * in_play {
+            return;
+        }
+        let at = field.centroid().unwrap_or_else(Vector3::zeros);
+        let dust = field.take_all() / p.delta;
+        let velocity = self.upper.take().map_or(Vector3::zeros(), |u| u.velocity);
+        if force.z <= 0.0 && !self.inner.inside_cells().is_empty() {
+            let centre = self.inner.centroid().unwrap_or(at.xy());
+            self.inner.deposit(dust, centre, p.deposit_min_radius, p.deposit_height_ratio);
+        } else if let Some(ps) = self.particles.as_mut() {
+            let r = pose.rotation.to_rotation_matrix().into_inner();
+            ps.list.push(conversion::to_world(
+                at,
+                r * velocity + pose.velocity,
+                dust,
+                p.particle_radius,
+                (&r, pose.position),
+            ));
+        } else {
+            self.spilled += dust;
         }
     }
 
@@ -611,7 +638,11 @@ impl Simulator {
                 let ellipsoid = conversion::fit_particles(&centres, &radii, up_dir, p, field.l);
                 let mut cells = ellipsoid.target_cells(field, &self.pan);
                 if cells.is_empty() {
-                    cells = centres.iter().filter_map(|c| field.cell_at(*c)).map(|[i, j, k]| field.index(i, j, k)).collect();
+                    cells = centres
+                        .iter()
+                        .filter_map(|c| field.cell_at(*c))
+                        .map(|[i, j, k]| field.index(i, j, k))
+                        .collect();
                 }
                 let each = amount / cells.len().max(1) as f64;
                 for c in cells {

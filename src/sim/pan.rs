@@ -169,7 +169,8 @@ impl PanPose {
 
 /// Rotation by `pitch` about x, then `roll` about y (the pan's convention).
 pub fn pitch_roll(pitch: f64, roll: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch) * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
 }
 
 /// Standard gravity (m/s²).

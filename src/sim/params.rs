@@ -17,11 +17,13 @@ pub struct Params {
 
     // ---- inner region, the lattice model (2.2–2.13) ----
     /// `T` (2.4): the largest semi-axis `a` of the deformation cylinder (m).
-    /// 5 cm, about three cells: rice moves as a broad front, not cell by cell.
+    /// 8 cm, about five cells: rice moves as a broad front, not cell by cell.
     pub t: f64,
     /// `T'_1` (2.6): wall reaction per volume of rice at the wall (m per m³).
-    /// With 150, `a` reaches 0 when about 0.33 L lies against the wall the force
-    /// points at: a serving piles against the low side and then stops.
+    /// With 300, `a` falls below a cell when about 0.2 L presses on the wall
+    /// the force points at: two servings on a 20° tilt pile against the low
+    /// side within a second and stop there (the pile can rise above the rim:
+    /// the model has no spilling over it, the thesis's future work).
     pub t1: f64,
     /// `T'_2` (2.9): height of the cylinder per unit of force above kinetic
     /// friction and per √volume, per frame (m per (m/s²·m^1.5)). 0.02 moves
@@ -79,6 +81,12 @@ pub struct Params {
     pub deposit_height_ratio: f64,
     /// Smallest base radius of the deposit (m). 2 cm.
     pub deposit_min_radius: f64,
+    /// When the field holds less than this fraction of the scene's rice, the
+    /// rest lands (or leaves as one particle) at once. The exponential
+    /// relaxation never reaches zero by itself, and the next toss can only
+    /// start from an empty field (3.109). 1e-4: 0.12 cm³ of two servings,
+    /// a few grains.
+    pub dust_fraction: f64,
     /// World height (m, relative to the pan's rest centre) below which an outer
     /// particle has left play (fallen to the floor). −0.8 m: a stove top.
     pub floor_z: f64,
@@ -88,8 +96,8 @@ impl Default for Params {
     fn default() -> Self {
         Self {
             frame_time: 1.0 / 300.0,
-            t: 0.05,
-            t1: 150.0,
+            t: 0.08,
+            t1: 300.0,
             t2: 0.02,
             mu: 1.2,
             mu_kinetic: 0.9,
@@ -110,6 +118,7 @@ impl Default for Params {
             particle_radius: 0.01,
             deposit_height_ratio: 0.5,
             deposit_min_radius: 0.02,
+            dust_fraction: 1e-4,
             floor_z: -0.8,
         }
     }
@@ -130,7 +139,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 21] = [
+        let checks: [(&'static str, f64, bool, &'static str); 22] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -150,9 +159,14 @@ impl Params {
             ("eta", self.eta, self.eta >= 0.0, ">= 0 (and below the cell size)"),
             ("delta", self.delta, self.delta > 0.0, "> 0"),
             ("particle_radius", self.particle_radius, self.particle_radius > 0.0, "> 0"),
-            ("deposit_height_ratio", self.deposit_height_ratio, self.deposit_height_ratio > 0.0
-                && self.deposit_height_ratio <= 1.0, "0 < ratio <= 1"),
+            (
+                "deposit_height_ratio",
+                self.deposit_height_ratio,
+                self.deposit_height_ratio > 0.0 && self.deposit_height_ratio <= 1.0,
+                "0 < ratio <= 1",
+            ),
             ("deposit_min_radius", self.deposit_min_radius, self.deposit_min_radius > 0.0, "> 0"),
+            ("dust_fraction", self.dust_fraction, (0.0..0.1).contains(&self.dust_fraction), "0 to 0.1"),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {

@@ -78,7 +78,12 @@ mod tests {
     #[test]
     fn below_the_floor_is_spilled() {
         let mut ps = Particles::default();
-        ps.list.push(Particle { position: Vector3::new(0.0, 0.0, -0.79), velocity: Vector3::new(0.0, 0.0, -1.0), volume: 2e-6, radius: 0.01 });
+        ps.list.push(Particle {
+            position: Vector3::new(0.0, 0.0, -0.79),
+            velocity: Vector3::new(0.0, 0.0, -1.0),
+            volume: 2e-6,
+            radius: 0.01,
+        });
         ps.list.push(Particle { position: Vector3::zeros(), velocity: Vector3::zeros(), volume: 1e-6, radius: 0.01 });
         let s = ps.step(0.05, -0.8);
         assert_eq!(s, 2e-6);

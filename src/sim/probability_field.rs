@@ -211,11 +211,11 @@ impl ProbabilityField {
         self.settle(&cells);
     }
 
-    /// After a change over `cells`: flushes values too small to matter into
-    /// the largest cell (so `N_e` does not count dust), rebuilds the occupied
-    /// box and rescales to exactly `E_up`.
+    /// After a change over `cells`: flushes values below 1e-7 of `E_up` into
+    /// the largest cell (so `N_e`, and with it the relaxation rate, does not
+    /// count dust), rebuilds the occupied box and rescales to exactly `E_up`.
     pub fn settle(&mut self, cells: &[usize]) {
-        let floor = self.e_up * 1e-12;
+        let floor = self.e_up * 1e-7;
         let mut dust = 0.0;
         let mut largest: Option<usize> = None;
         let mut bbox: Option<CellBox> = None;
