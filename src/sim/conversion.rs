@@ -139,7 +139,7 @@ pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield) -> Option<La
 /// `taken/δ`, a random count of 1 to `max_particles_per_region`, each at a
 /// random occupied cell's centre (field frame), with a constant radius.
 pub fn split_region(taken: f64, cells: &[Vector3<f64>], rng: &mut impl Rng, p: &Params) -> Vec<(Vector3<f64>, f64)> {
-    if cells.is_empty() || !(taken > 0.0) {
+    if cells.is_empty() || taken.is_nan() || taken <= 0.0 {
         return Vec::new();
     }
     let count = rng.random_range(1..=p.max_particles_per_region) as usize;

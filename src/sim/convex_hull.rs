@@ -11,10 +11,16 @@ pub fn graham_scan(points: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
         return Vec::new();
     };
     let mut rest: Vec<Vector2<f64>> = finite.into_iter().filter(|p| (p - pivot).norm_squared() > 0.0).collect();
+    // By angle about the pivot (all points lie at angles 0..=π from it), then
+    // by distance. A cross-product comparator is not a total order once
+    // nearly collinear points round differently, which sorting must not meet.
+    let key = |p: &Vector2<f64>| {
+        let d = p - pivot;
+        (d.y.atan2(d.x), d.norm_squared())
+    };
     rest.sort_by(|a, b| {
-        let (da, db) = (a - pivot, b - pivot);
-        let cross = da.x * db.y - da.y * db.x;
-        if cross.abs() > 1e-300 { 0.0f64.total_cmp(&cross) } else { da.norm_squared().total_cmp(&db.norm_squared()) }
+        let (ka, kb) = (key(a), key(b));
+        ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
     rest.dedup_by(|a, b| (*a - *b).norm_squared() == 0.0);
     let mut hull = vec![pivot];
@@ -86,6 +92,27 @@ mod tests {
         assert_eq!(graham_scan(&[v(1., 1.), v(1., 1.)]), vec![v(1., 1.)]);
         assert_eq!(graham_scan(&[v(0., 0.), v(1., 1.), v(2., 2.)]).len(), 2);
         assert_eq!(graham_scan(&[v(f64::NAN, 0.), v(0., 0.)]), vec![v(0., 0.)]);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn hulls_of_grid_points_are_convex_and_hold_every_point(
+            pts in proptest::collection::vec((-12i32..12, -12i32..12), 0..60),
+            l in 0.001f64..0.1,
+        ) {
+            let pts: Vec<Vector2<f64>> = pts.iter().map(|&(x, y)| v(f64::from(x) * l, f64::from(y) * l)).collect();
+            let h = graham_scan(&pts);
+            if h.len() >= 3 {
+                for i in 0..h.len() {
+                    proptest::prop_assert!(cross(h[i], h[(i + 1) % h.len()], h[(i + 2) % h.len()]) > 0.0);
+                }
+                for p in &pts {
+                    // inside, or on an edge within rounding
+                    proptest::prop_assert!(contains(&h, *p)
+                        || (0..h.len()).any(|i| cross(h[i], h[(i + 1) % h.len()], *p).abs() < 1e-9));
+                }
+            }
+        }
     }
 
     #[test]

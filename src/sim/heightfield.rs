@@ -152,6 +152,9 @@ impl Heightfield {
     /// (m/s², pan frame), with the transition plate when the pan tilts faster
     /// than [`Params::plate_tilt_rate`].
     pub fn step(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params) -> InnerStep {
+        if self.volume <= 0.0 {
+            return InnerStep::default();
+        }
         let before = self.texture.as_ref().map(|_| self.heights.clone());
         let info = self.deform(f_b, tilt_rate, dt, params);
         if let Some(before) = before {
@@ -289,7 +292,7 @@ impl Heightfield {
     /// scaled to hold exactly `amount` (the thesis rescales the whole field to
     /// `V_c + V_convert` instead, which also shrinks the rice already there).
     pub fn deposit(&mut self, amount: f64, centre: Vector2<f64>, r_c: f64, ratio: f64) {
-        if !(amount > 0.0) || self.inside_cells.is_empty() {
+        if amount.is_nan() || amount <= 0.0 || self.inside_cells.is_empty() {
             return;
         }
         let h_c = ratio * r_c;
@@ -430,6 +433,41 @@ mod tests {
             let want = if x.abs() <= p.t { peak * (1.0 - (x / p.t).powi(2)).sqrt() } else { 0.0 };
             assert!((f - want).abs() < 0.05 * peak, "x {x}: {f} vs {want}");
         }
+    }
+
+    #[test]
+    fn texture_slides_the_way_the_rice_moves() {
+        let mut h = Heightfield::new(&Pan::thesis(), 21, true);
+        h.fill_flat(1.2e-3);
+        let p = Params::default();
+        for _ in 0..60 {
+            h.step(Vector2::new(3.0, 0.0), 0.0, 1.0 / 240.0, &p);
+        }
+        let offsets = &h.texture.as_ref().unwrap().offsets;
+        let mean = offsets.iter().sum::<Vector2<f64>>() / offsets.len() as f64;
+        assert!(mean.x > 1e-4, "texture moved toward +x: {mean:?}");
+        assert!(mean.x > 10.0 * mean.y.abs());
+        // no force: the offsets stay put
+        let frozen = offsets.clone();
+        h.step(Vector2::zeros(), 0.0, 1.0 / 240.0, &p);
+        assert_eq!(&h.texture.as_ref().unwrap().offsets, &frozen);
+    }
+
+    #[test]
+    fn a_sudden_tilt_lays_the_transition_plate() {
+        let p = Params::default();
+        let mut a = Heightfield::new(&Pan::thesis(), 21, false);
+        a.fill_cell(10 * 21 + 3, 5e-4); // rice on the -x side
+        let mut b = a.clone();
+        let slow = a.step(Vector2::new(4.0, 0.0), 0.0, 1.0 / 240.0, &p);
+        let fast = b.step(Vector2::new(4.0, 0.0), 10.0, 1.0 / 240.0, &p);
+        assert!(!slow.plate && fast.plate);
+        // the plate adds a thin layer (about h_b per frame, under α) between
+        // the pile and the cylinder
+        let row = |h: &Heightfield, i: usize| h.heights[10 * 21 + i];
+        let added = row(&b, 5) - row(&a, 5);
+        assert!(added > 0.0 && added < p.alpha, "plate added {added}");
+        assert!((b.height_volume() - a.height_volume()).abs() < 1e-15);
     }
 
     #[test]

@@ -259,6 +259,7 @@ pub struct Snapshot {
 }
 
 /// The simulator.
+#[derive(Clone)]
 pub struct Simulator {
     scene: Scene,
     pan: Pan,
@@ -568,14 +569,17 @@ impl Simulator {
         }
     }
 
-    /// The field's last dust (below [`Params::dust_fraction`] of the scene's rice) would decay
+    /// The field's last dust (below [`Params::dust_fraction`] of all the rice) would decay
     /// forever under the exponential relaxation: it lands if the force points
     /// into the pan, else leaves as one last particle (or is spilled).
     fn flush_dust(&mut self, force: Vector3<f64>, pose: &PanPose) {
         let Some(field) = self.field.as_mut() else { return };
         let p = &self.scene.params;
-        let in_play = self.inner.volume + field.e_up / p.delta + self.particles.as_ref().map_or(0.0, Particles::volume);
-        if field.is_empty() || field.e_up / p.delta >= p.dust_fraction * in_play {
+        let total = self.inner.volume
+            + field.e_up / p.delta
+            + self.particles.as_ref().map_or(0.0, Particles::volume)
+            + self.spilled;
+        if field.is_empty() || field.e_up / p.delta >= p.dust_fraction * total {
             return;
         }
         let at = field.centroid().unwrap_or_else(Vector3::zeros);

@@ -112,10 +112,9 @@ impl Pan {
             let s = da / (da - db);
             let hit = a + (b - a) * s;
             let along = (hit.xy() - p).dot(&(q - p)) / (q - p).norm_squared();
-            if (-1e-9..=1.0 + 1e-9).contains(&along) && hit.z >= 0.0 && hit.z <= self.height && s > 1e-12 {
-                if best.is_none_or(|(t, _)| s < t) {
-                    best = Some((s, nrm));
-                }
+            let on_wall = (-1e-9..=1.0 + 1e-9).contains(&along) && hit.z >= 0.0 && hit.z <= self.height;
+            if on_wall && s > 1e-12 && best.is_none_or(|(t, _)| s < t) {
+                best = Some((s, nrm));
             }
         }
         best
@@ -229,8 +228,7 @@ mod tests {
         let f = force_in_pan(&tilted);
         // rolled about y by +20°: gravity has an x component in the pan frame
         assert!((f.x.abs() - GRAVITY * 20f64.to_radians().sin()).abs() < 1e-9);
-        let mut falling = PanPose::default();
-        falling.acceleration = Vector3::new(0.0, 0.0, -2.0 * GRAVITY);
+        let falling = PanPose { acceleration: Vector3::new(0.0, 0.0, -2.0 * GRAVITY), ..PanPose::default() };
         assert!(force_in_pan(&falling).z > 0.0);
     }
 }
