@@ -9,5 +9,7 @@
 pub mod calibrate;
 pub mod cli;
 pub mod devices;
+pub mod fusion;
+pub mod recording;
 pub mod remote;
 pub mod sim;

@@ -1,0 +1,488 @@
+//! Sensor fusion: the remote's samples → the pan's pose (orientation from
+//! gyro + accelerometer, translation from the accelerometer with gravity
+//! removed).
+//!
+//! **Orientation.** The gyro is integrated exactly (strapdown, `q_gyr ←
+//! q_gyr·Exp(ω dt)`) after subtracting a bias learned whenever the remote
+//! rests (rest detection from both sensors; seeded by the calibration file).
+//! The inclination comes from the accelerometer rotated into the gyro's
+//! frame and low-passed there (time constant [`FusionParams::accel_time_constant`]),
+//! so that linear accelerations, which integrate to a bounded velocity,
+//! average out; `q = q_inc·q_gyr` with `q_inc` the rotation taking the
+//! filtered vector to "up" (the structure of VQF, Laidig & Seel 2023).
+//!
+//! **Clipping.** The accelerometer saturates at about ±3.4 g. A clipped
+//! sample is not gravity plus the true linear acceleration, and skipping
+//! just it leaves the low-pass with the other half of a velocity change
+//! (the braking after a clipped push), which tilts the estimate. So the
+//! low-pass is frozen from a clipped sample until
+//! [`FusionParams::clip_recovery`] seconds after the last one (meanwhile
+//! the orientation follows the gyro alone), then continues from what it held.
+//!
+//! **Translation.** World-frame linear acceleration `a = q·a_body·g − g`,
+//! integrated twice with leaks toward rest (exact exponential decay with time
+//! constant [`FusionParams::translation_time_constant`], stable at any step).
+
+pub mod score;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use wiimote::Sample;
+
+use crate::sim::pan::{GRAVITY, PanPose, pitch_roll};
+
+/// The filter to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Filter {
+    /// Strapdown gyro + low-passed accelerometer inclination + clipping
+    /// recovery + rest-learned bias (the default).
+    Chahan,
+    /// A complementary filter (Mahony's proportional feedback from the
+    /// accelerometer on unclipped samples near 1 g; the bias learnt at rest,
+    /// not by its integral term, which fast motion corrupts): cheaper, far
+    /// less accurate under fast motion.
+    Cheap,
+}
+
+/// Fusion parameters (a scene's `fusion` key overrides them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FusionParams {
+    /// Which filter.
+    pub filter: Filter,
+    /// Time constant of the accelerometer low-pass during violent motion (s).
+    /// 9 s: measured best on the BROAD trials (fixed time constant of 3 s:
+    /// 1.48° mean, 6 s: 0.87°, 9 s: 0.82°, 12 s: 0.87°).
+    pub accel_time_constant: f64,
+    /// Time constant of the low-pass while the motion is gentle (s). 2 s
+    /// (with it the mean falls from 0.82° to 0.78°; 1 s gives the same).
+    pub calm_time_constant: f64,
+    /// The mean |‖a‖ − 1 g| over the last second (g) at and above which the
+    /// motion counts as violent; the time constant is interpolated below it. 0.1 g.
+    pub violent_g: f64,
+    /// Any axis beyond this (g) counts as clipped. 3.3 g: just inside the
+    /// ADXL330's ±3.4 g.
+    pub clip_g: f64,
+    /// Seconds after the last clipped sample before the low-pass runs again
+    /// (the rest of the motion that clipped is not gravity either). 1.5 s:
+    /// measured best (0.2 s: 2.57° mean, 1 s: 0.87°, 1.5 s: 0.82°, 2.5 s: 0.84°).
+    pub clip_recovery: f64,
+    /// Rest: gyro within this of its 0.5 s mean (rad/s). 2 °/s.
+    pub rest_gyro: f64,
+    /// Rest: accelerometer within this of its 0.5 s mean (g). 0.05 g.
+    pub rest_accel: f64,
+    /// Rest: the gyro's mean within this of the bias learned so far (rad/s). 1 °/s.
+    pub rest_gyro_offset: f64,
+    /// Rest must last this long before the bias is learned (s). 1.5 s.
+    pub rest_time: f64,
+    /// Time constant of the bias learning at rest (s). 2 s.
+    pub bias_time_constant: f64,
+    /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
+    pub max_gap: f64,
+    /// Gain of the cheap filter (1/s). 0.2: measured best (0.05: 2.36° mean, 1: 4.51°).
+    pub cheap_gain: f64,
+    /// Translation: time constant of the leaks back to rest (s). 0.4 s.
+    pub translation_time_constant: f64,
+}
+
+impl Default for FusionParams {
+    fn default() -> Self {
+        Self {
+            filter: Filter::Chahan,
+            accel_time_constant: 9.0,
+            calm_time_constant: 2.0,
+            violent_g: 0.1,
+            clip_g: 3.3,
+            clip_recovery: 1.5,
+            rest_gyro: 2f64.to_radians(),
+            rest_accel: 0.05,
+            rest_gyro_offset: 1f64.to_radians(),
+            rest_time: 1.5,
+            bias_time_constant: 2.0,
+            max_gap: 0.25,
+            cheap_gain: 0.2,
+            translation_time_constant: 0.4,
+        }
+    }
+}
+
+/// The fused pose at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedPose {
+    /// Sample time (s).
+    pub t: f64,
+    /// World up in the remote's frame (unit).
+    pub up: Vector3<f64>,
+    /// Pitch (rad): rotation about the remote's x.
+    pub pitch: f64,
+    /// Roll (rad): rotation about y, after pitch.
+    pub roll: f64,
+    /// The pan's pose for the simulator.
+    pub pose: PanPose,
+}
+
+/// Pitch and roll of an up vector given in the remote's frame, with
+/// `R = R_x(pitch)·R_y(roll)` taking the remote frame to the world:
+/// `up = (−sin roll·cos pitch, sin pitch, cos roll·cos pitch)`.
+pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
+    (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
+}
+
+/// First-order low-pass coefficient for a step.
+fn alpha(dt: f64, tau: f64) -> f64 {
+    if tau <= 0.0 { 1.0 } else { 1.0 - (-dt / tau).exp() }
+}
+
+/// Rest detection from both sensors (short means and deviations).
+#[derive(Debug, Clone, Default)]
+struct Rest {
+    started: bool,
+    gyro_mean: Vector3<f64>,
+    accel_mean: Vector3<f64>,
+    since: Option<f64>,
+}
+
+impl Rest {
+    /// Updates and says whether the remote has rested for `rest_time`. A
+    /// slow steady turn also has a small deviation from its own mean, so
+    /// the mean must also lie near the bias already learned (within
+    /// `rest_gyro_offset`; the first rest may be anywhere within 10 °/s).
+    fn update(
+        &mut self,
+        t: f64,
+        dt: f64,
+        gyro: Vector3<f64>,
+        accel: Vector3<f64>,
+        bias: Option<Vector3<f64>>,
+        p: &FusionParams,
+    ) -> bool {
+        let k = if self.started { alpha(dt, 0.5) } else { 1.0 };
+        self.started = true;
+        self.gyro_mean += (gyro - self.gyro_mean) * k;
+        self.accel_mean += (accel - self.accel_mean) * k;
+        let offset = bias
+            .map_or(self.gyro_mean.norm() < 10f64.to_radians(), |b| (self.gyro_mean - b).norm() < p.rest_gyro_offset);
+        let calm =
+            (gyro - self.gyro_mean).norm() < p.rest_gyro && (accel - self.accel_mean).norm() < p.rest_accel && offset;
+        if !calm {
+            self.since = None;
+            return false;
+        }
+        let since = *self.since.get_or_insert(t);
+        t - since >= p.rest_time
+    }
+}
+
+/// The fusion filter.
+#[derive(Debug, Clone)]
+pub struct Fusion {
+    params: FusionParams,
+    q_gyr: UnitQuaternion<f64>,
+    q_inc: UnitQuaternion<f64>,
+    /// Low-passed accelerometer in the gyro frame (g).
+    filtered: Option<Vector3<f64>>,
+    bias: Vector3<f64>,
+    bias_known: bool,
+    rest: Rest,
+    last_t: Option<f64>,
+    last_gyro: Option<Vector3<f64>>,
+    frozen_until: f64,
+    violence: f64,
+    velocity: Vector3<f64>,
+    position: Vector3<f64>,
+    acceleration: Vector3<f64>,
+    last: Option<FusedPose>,
+    rejected: u64,
+}
+
+impl Fusion {
+    /// A filter, with the gyro bias seeded from a calibration file if given.
+    pub fn new(params: FusionParams, gyro_bias: Option<[f64; 3]>) -> Self {
+        Self {
+            params,
+            q_gyr: UnitQuaternion::identity(),
+            q_inc: UnitQuaternion::identity(),
+            filtered: None,
+            bias: gyro_bias.map_or_else(Vector3::zeros, Vector3::from),
+            bias_known: gyro_bias.is_some(),
+            rest: Rest::default(),
+            last_t: None,
+            last_gyro: None,
+            frozen_until: f64::NEG_INFINITY,
+            violence: 0.0,
+            velocity: Vector3::zeros(),
+            position: Vector3::zeros(),
+            acceleration: Vector3::zeros(),
+            last: None,
+            rejected: 0,
+        }
+    }
+
+    /// The gyro bias estimate (rad/s, remote frame).
+    pub fn bias(&self) -> Vector3<f64> {
+        self.bias
+    }
+
+    /// Samples rejected for not being finite.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// The orientation, remote → world.
+    pub fn orientation(&self) -> UnitQuaternion<f64> {
+        self.q_inc * self.q_gyr
+    }
+
+    /// Sets the current position as the pan's rest position.
+    pub fn reset_position(&mut self) {
+        self.velocity = Vector3::zeros();
+        self.position = Vector3::zeros();
+    }
+
+    /// Takes one sample. A sample with a non-finite value is rejected and the
+    /// last good pose returned (`None` before the first good one).
+    pub fn update(&mut self, s: &Sample) -> Option<FusedPose> {
+        let finite = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        let good = s.t.is_finite() && s.accel.as_ref().is_none_or(finite) && s.gyro.as_ref().is_none_or(finite);
+        if !good || self.last_t.is_some_and(|t| s.t < t) {
+            self.rejected += 1;
+            return self.last;
+        }
+        let dt = self.last_t.map_or(0.0, |t| s.t - t);
+        self.last_t = Some(s.t);
+        let accel = s.accel.map(Vector3::from);
+        let gyro = s.gyro.map(Vector3::from).or(if s.motion_plus { self.last_gyro } else { None });
+        if let Some(g) = s.gyro {
+            self.last_gyro = Some(Vector3::from(g));
+        }
+        self.learn_bias(s.t, dt, accel, gyro);
+        match self.params.filter {
+            Filter::Chahan => self.update_chahan(s.t, dt, accel, gyro),
+            Filter::Cheap => self.update_cheap(dt, accel, gyro),
+        }
+        self.update_translation(dt, accel);
+        let pose = self.pose(s.t);
+        self.last = Some(pose);
+        Some(pose)
+    }
+
+    fn clipped(&self, a: &Vector3<f64>) -> bool {
+        a.iter().any(|v| v.abs() >= self.params.clip_g)
+    }
+
+    /// Strapdown integration: each report's rate over the interval before
+    /// it. A MotionPlus rate is the mean over its sample period, so this is
+    /// exact for it (measured on the BROAD trials: the trapezoid of the two
+    /// end rates is worse, 1.40° against 1.09° mean error).
+    fn integrate(&mut self, dt: f64, gyro: Option<Vector3<f64>>) {
+        if let Some(w) = gyro {
+            if dt > 0.0 && dt <= self.params.max_gap {
+                self.q_gyr *= UnitQuaternion::from_scaled_axis((w - self.bias) * dt);
+            }
+        }
+    }
+
+    /// Learns the gyro bias while the remote rests.
+    fn learn_bias(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        let (Some(w), Some(a)) = (gyro, accel) else { return };
+        let known = self.bias_known.then_some(self.bias);
+        if self.rest.update(t, dt, w, a, known, &self.params) {
+            let k = if self.bias_known { alpha(dt, self.params.bias_time_constant) } else { 1.0 };
+            self.bias += (self.rest.gyro_mean - self.bias) * k;
+            if !self.bias_known {
+                // what the unknown bias turned before now is undone: at rest
+                // the accelerometer alone is the inclination
+                self.filtered = None;
+                self.bias_known = true;
+            }
+        }
+    }
+
+    fn update_chahan(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        let p = self.params.clone();
+        self.integrate(dt, gyro);
+        let Some(a) = accel else { return };
+        if self.clipped(&a) {
+            self.frozen_until = t + p.clip_recovery;
+        }
+        if t < self.frozen_until {
+            return;
+        }
+        let a_i = self.q_gyr * a;
+        // the time constant: short while the motion is gentle, long while violent
+        self.violence += ((a.norm() - 1.0).abs() - self.violence) * alpha(dt, 1.0);
+        let calm = p.calm_time_constant.min(p.accel_time_constant);
+        let tau = calm + (p.accel_time_constant - calm) * (self.violence / p.violent_g).min(1.0);
+        let f = match self.filtered {
+            Some(f) if dt > 0.0 => f + (a_i - f) * alpha(dt, tau),
+            _ => a_i,
+        };
+        self.filtered = Some(f);
+        if let Some(q) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
+            self.q_inc = q;
+        }
+    }
+
+    /// The cheap filter: proportional feedback of `a_measured × up_predicted`
+    /// on unclipped samples within 0.1 g of 1 g, first-order quaternion
+    /// updates without trigonometry.
+    fn update_cheap(&mut self, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        let p = &self.params;
+        let mut w = gyro.unwrap_or_else(Vector3::zeros) - self.bias;
+        let first = self.filtered.is_none();
+        if let Some(a) = accel.filter(|a| !self.clipped(a)) {
+            let n2 = a.norm_squared();
+            if first || (0.81..1.21).contains(&n2) {
+                self.filtered = Some(a);
+                let q = self.q_gyr.quaternion();
+                // predicted up in the body frame: third row of R(q)
+                let up = Vector3::new(
+                    2.0 * (q.i * q.k - q.w * q.j),
+                    2.0 * (q.j * q.k + q.w * q.i),
+                    q.w * q.w - q.i * q.i - q.j * q.j + q.k * q.k,
+                );
+                let err = a.cross(&up) / n2.sqrt();
+                if first || gyro.is_none() {
+                    if let Some(r) = UnitQuaternion::rotation_between(&up, &a) {
+                        self.q_gyr *= r.inverse();
+                    }
+                    return;
+                }
+                w += err * p.cheap_gain;
+            }
+        }
+        if dt > 0.0 && dt <= p.max_gap && gyro.is_some() {
+            let q = *self.q_gyr.quaternion();
+            let dq = q * nalgebra::Quaternion::new(0.0, w.x, w.y, w.z) * (0.5 * dt);
+            self.q_gyr = UnitQuaternion::new_normalize(q + dq);
+        }
+    }
+
+    fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
+        let tau = self.params.translation_time_constant;
+        let keep = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+        let acc = match accel {
+            Some(a) if !self.clipped(&a) => self.orientation() * a * GRAVITY - Vector3::new(0.0, 0.0, GRAVITY),
+            _ => Vector3::zeros(),
+        };
+        // exact for a constant acceleration over the step, with both leaks
+        self.velocity = self.velocity * keep + acc * (tau * (1.0 - keep));
+        self.position = self.position * keep + self.velocity * (tau * (1.0 - keep));
+        self.acceleration = acc;
+    }
+
+    fn pose(&self, t: f64) -> FusedPose {
+        let q = self.orientation();
+        let up = q.inverse_transform_vector(&Vector3::z());
+        let (pitch, roll) = pitch_roll_of(up);
+        FusedPose {
+            t,
+            up,
+            pitch,
+            roll,
+            pose: PanPose {
+                rotation: pitch_roll(pitch, roll),
+                position: self.position,
+                velocity: self.velocity,
+                acceleration: self.acceleration,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Sample {
+        Sample {
+            t,
+            buttons: 0,
+            accel_raw: None,
+            accel: Some(accel),
+            gyro,
+            gyro_fast: gyro.map(|_| [false; 3]),
+            battery: None,
+            motion_plus: gyro.is_some(),
+            motion_plus_extension: false,
+        }
+    }
+
+    #[test]
+    fn pitch_and_roll_convention() {
+        for (p, r) in [(0.3, 0.0), (0.0, -0.4), (0.5, 0.7), (-1.2, 2.5)] {
+            let up = pitch_roll(p, r).inverse_transform_vector(&Vector3::z());
+            let (p2, r2) = pitch_roll_of(up);
+            assert!((p - p2).abs() < 1e-12 && (r - r2).abs() < 1e-12, "({p}, {r}) → ({p2}, {r2})");
+        }
+        // tilting the remote's +y end up (positive pitch) shows +y in "up"
+        let up = pitch_roll(0.2, 0.0).inverse_transform_vector(&Vector3::z());
+        assert!(up.y > 0.0);
+    }
+
+    #[test]
+    fn a_still_remote_is_level_and_learns_its_bias() {
+        let bias = [0.05, -0.03, 0.07];
+        for filter in [Filter::Chahan, Filter::Cheap] {
+            let mut f = Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
+            let mut out = None;
+            for k in 0..1000 {
+                out = f.update(&sample(k as f64 * 0.01, [0.0, 0.0, 1.0], Some(bias)));
+            }
+            let out = out.unwrap();
+            let err = out.up.angle(&Vector3::z()).to_degrees();
+            assert!(err < 0.05, "{filter:?}: {err}°");
+            assert!((f.bias() - Vector3::from(bias)).norm() < 1e-4, "{:?}", f.bias());
+        }
+        let mut f = Fusion::new(FusionParams::default(), None);
+        for k in 0..400 {
+            f.update(&sample(k as f64 * 0.01, [0.0, 0.0, 1.0], Some(bias)));
+        }
+        assert!((f.bias() - Vector3::from(bias)).norm() < 1e-6, "{:?}", f.bias());
+    }
+
+    #[test]
+    fn input_that_is_not_finite_is_rejected_and_the_last_state_held() {
+        let mut f = Fusion::new(FusionParams::default(), None);
+        let good = f.update(&sample(0.0, [0.0, 0.5, 0.866], Some([0.0; 3]))).unwrap();
+        for bad in [
+            sample(0.01, [f64::NAN, 0.0, 1.0], Some([0.0; 3])),
+            sample(0.01, [0.0, 0.0, 1.0], Some([f64::INFINITY, 0.0, 0.0])),
+        ] {
+            assert_eq!(f.update(&bad), Some(good));
+        }
+        assert_eq!(f.rejected(), 2);
+        let next = f.update(&sample(0.02, [0.0, 0.5, 0.866], Some([0.0; 3]))).unwrap();
+        assert!(next.up.iter().all(|v| v.is_finite()));
+        assert!((next.pitch - 30f64.to_radians()).abs() < 1e-3);
+    }
+
+    #[test]
+    fn without_a_gyro_the_accelerometer_gives_the_tilt() {
+        let mut f = Fusion::new(FusionParams::default(), None);
+        let (s, c) = (20f64.to_radians().sin(), 20f64.to_radians().cos());
+        let mut out = None;
+        for k in 0..3000 {
+            out = f.update(&sample(k as f64 * 0.01, [-s, 0.0, c], None));
+        }
+        assert!((out.unwrap().roll - 20f64.to_radians()).abs() < 0.01);
+    }
+
+    #[test]
+    fn translation_stays_bounded_even_when_stiff() {
+        for (tau, dt) in [(0.4, 0.01), (0.001, 1.0 / 30.0)] {
+            let params = FusionParams { translation_time_constant: tau, ..FusionParams::default() };
+            let mut f = Fusion::new(params, None);
+            let mut out = None;
+            // a constant 0.5 g sideways push for 5 s
+            for k in 0..(5.0 / dt) as usize {
+                out = f.update(&sample(k as f64 * dt, [0.5, 0.0, 1.0], Some([0.0; 3])));
+            }
+            let pose = out.unwrap().pose;
+            let bound = 0.5 * GRAVITY * tau * tau * 1.01;
+            assert!(pose.position.norm() <= bound + 1e-12, "tau {tau}: {:?}", pose.position);
+            assert!(pose.velocity.iter().chain(pose.position.iter()).all(|v| v.is_finite()));
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! The fusion scored on three bundled BROAD trials as BROAD scores it
+//! (inclination RMSE over moving samples). Reference on these files:
+//! official VQF 2.1.2 gives 0.66° median and 15.6° on trial 18.
+
+use std::path::Path;
+
+use chahan::fusion::score::{TrialScore, read_truth, score};
+use chahan::fusion::{Filter, FusionParams};
+
+fn run(name: &str, params: &FusionParams) -> TrialScore {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/broad");
+    let rec = chahan::recording::read(&dir.join(format!("{name}.jsonl"))).unwrap();
+    let truth = read_truth(&dir.join(format!("{name}.truth.jsonl"))).unwrap();
+    let s = score(&rec, &truth, params);
+    println!("{name}: {:?} rmse {:.2}°, max {:.1}°", params.filter, s.rmse_deg, s.max_deg);
+    assert!(s.samples > 5000, "{name}: only {} samples scored", s.samples);
+    s
+}
+
+#[test]
+fn clean_slow_rotation() {
+    assert!(run("02_undisturbed_slow_rotation_B", &FusionParams::default()).rmse_deg < 0.8);
+}
+
+#[test]
+fn fast_rotation_in_the_fast_gyro_range() {
+    assert!(run("07_undisturbed_fast_rotation_B", &FusionParams::default()).rmse_deg < 1.2);
+}
+
+#[test]
+fn fast_translation_that_clips_the_accelerometer() {
+    // VQF: 15.6° here; the clipping recovery keeps it near the clean trials
+    let s = run("18_undisturbed_fast_translation_with_breaks_B", &FusionParams::default());
+    assert!(s.rmse_deg < 1.8 && s.max_deg < 4.0, "{s:?}");
+}
+
+#[test]
+fn the_cheap_filter_is_good_on_gentle_motion_and_fails_on_fast_rotation() {
+    let cheap = FusionParams { filter: Filter::Cheap, ..FusionParams::default() };
+    assert!(run("02_undisturbed_slow_rotation_B", &cheap).rmse_deg < 1.0);
+    let fast = run("07_undisturbed_fast_rotation_B", &cheap);
+    let main = run("07_undisturbed_fast_rotation_B", &FusionParams::default());
+    assert!(fast.rmse_deg > 2.0 * main.rmse_deg, "{fast:?} vs {main:?}");
+}
