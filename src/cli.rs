@@ -32,4 +32,35 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Replay a recording through decoding, fusion and the simulator.
+    Replay {
+        /// The recording (*.jsonl).
+        file: PathBuf,
+        /// Run as fast as possible and print a summary (no viewer).
+        #[arg(long)]
+        headless: bool,
+        /// Replay speed in the viewer (1 = real time).
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// A scene file overriding the recording's scene.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// The simulator's seed (default: the recording's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the trace (one JSON object per step) here.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Write every Nth step to the trace.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        trace_every: u64,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print every decoded data report of a recording as JSON Lines.
+    Decode {
+        /// The recording (*.jsonl).
+        file: PathBuf,
+    },
 }

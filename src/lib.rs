@@ -12,4 +12,6 @@ pub mod devices;
 pub mod fusion;
 pub mod recording;
 pub mod remote;
+pub mod replay;
+pub mod runtime;
 pub mod sim;

@@ -1,8 +1,10 @@
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use chahan::cli::{Cli, Command};
+use chahan::replay::{self, ReplayOptions, UsageError};
 use chahan::{calibrate, devices, remote};
 use clap::{CommandFactory, Parser};
 use wiimote::emulator::{EmulatorConfig, Pacing};
@@ -13,7 +15,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("chahan: {e:#}");
-            ExitCode::from(1)
+            ExitCode::from(if e.downcast_ref::<UsageError>().is_some() { 2 } else { 1 })
         }
     }
 }
@@ -26,6 +28,30 @@ fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Devices) => devices::run(),
         Some(Command::Calibrate { device, emulate, out }) => run_calibrate(device.as_deref(), emulate, out),
+        Some(Command::Replay { file, headless: _, speed: _, scene, seed, trace, trace_every, json }) => {
+            // The viewer is not built yet: every replay runs headless.
+            let summary = replay::replay(&file, &ReplayOptions { scene, seed, trace, trace_every })?;
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                println!("{summary}");
+            }
+            Ok(())
+        }
+        Some(Command::Decode { file }) => {
+            let stdout = std::io::stdout();
+            let mut out = std::io::BufWriter::new(stdout.lock());
+            match replay::decode(&file, &mut out).and_then(|()| out.flush().map_err(anyhow::Error::from)) {
+                // the reader (`| head`) stopped reading: not an error
+                Err(e)
+                    if e.downcast_ref::<std::io::Error>()
+                        .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+                {
+                    Ok(())
+                }
+                other => other,
+            }
+        }
     }
 }
 

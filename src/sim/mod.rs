@@ -361,7 +361,7 @@ impl Simulator {
         Totals {
             inner: self.inner.volume,
             upper: self.field.as_ref().map_or(0.0, |f| f.e_up / self.scene.params.delta),
-            outer: self.particles.as_ref().map_or(0.0, Particles::volume),
+            outer: self.particles.as_ref().map_or(0.0, Particles::volume) + 0.0, // never -0.0
             spilled: self.spilled,
         }
     }

@@ -1,0 +1,214 @@
+//! The fixed-step runtime: samples in, fusion and simulator steps out.
+//!
+//! [`Pipeline`] is the whole sample → step mapping as a pure function of
+//! the samples' own timestamps (never the wall clock): step `k` runs at
+//! simulation time `k·dt` after the first sample, with the pose fused from
+//! the latest sample at or before that time. A gap in the input (packet
+//! loss, a Bluetooth dropout) is bridged by holding the last pose, and
+//! reported. So a replay is bit-identical to the live play it recorded, at
+//! any replay speed.
+
+use nalgebra::Vector3;
+use serde::Serialize;
+use wiimote::Sample;
+
+use crate::fusion::{FusedPose, Fusion, FusionParams};
+use crate::sim::{ConversionCounts, Simulator, Totals};
+
+/// One row of the trace format (see the README): everything per step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TraceRow {
+    /// Simulation time (s).
+    pub t: f64,
+    /// Estimated world up in the remote's frame.
+    pub up: [f64; 3],
+    /// Pitch (rad).
+    pub pitch: f64,
+    /// Roll (rad).
+    pub roll: f64,
+    /// Pan displacement from rest, world frame (m).
+    pub pos: [f64; 3],
+    /// Pan linear acceleration, world frame, gravity removed (m/s²).
+    pub acc: [f64; 3],
+    /// Heightfield volume (m³).
+    pub inner: f64,
+    /// Field volume (m³).
+    pub upper: f64,
+    /// Particle volume (m³).
+    pub outer: f64,
+    /// Spilled volume (m³).
+    pub spilled: f64,
+    /// Centre of mass of the rice in play, world frame (m).
+    pub com: [f64; 3],
+}
+
+/// Gaps between samples longer than this (s) count as dropouts.
+pub const DROPOUT: f64 = 0.05;
+
+/// What a run did.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Simulated time (s).
+    pub duration_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Samples taken in.
+    pub samples: u64,
+    /// Gaps longer than [`DROPOUT`].
+    pub dropouts: u64,
+    /// The longest gap between samples (s).
+    pub longest_gap_s: f64,
+    /// Samples the fusion rejected (not finite).
+    pub rejected_samples: u64,
+    /// Volumes at the end (m³).
+    pub end: Totals,
+    /// Conversions of each kind.
+    pub conversions: ConversionCounts,
+}
+
+/// Fusion and simulator driven by samples.
+pub struct Pipeline {
+    fusion: Fusion,
+    sim: Simulator,
+    t0: Option<f64>,
+    last_t: Option<f64>,
+    pose: Option<FusedPose>,
+    summary: Summary,
+}
+
+impl Pipeline {
+    /// A pipeline over a simulator; the fusion seeded with the calibration's gyro bias.
+    pub fn new(sim: Simulator, fusion: FusionParams, gyro_bias: Option<[f64; 3]>) -> Self {
+        Self {
+            fusion: Fusion::new(fusion, gyro_bias),
+            sim,
+            t0: None,
+            last_t: None,
+            pose: None,
+            summary: Summary::default(),
+        }
+    }
+
+    /// The simulator.
+    pub fn sim(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// The fusion.
+    pub fn fusion_mut(&mut self) -> &mut Fusion {
+        &mut self.fusion
+    }
+
+    /// Takes one sample: runs every step due before it (with the pose held
+    /// from the samples before), then fuses it. Calls `on_step` per step.
+    pub fn push(&mut self, s: &Sample, on_step: &mut dyn FnMut(&TraceRow)) {
+        let t0 = *self.t0.get_or_insert(s.t);
+        let t = s.t - t0;
+        self.run_until(t, false, on_step);
+        if let Some(last) = self.last_t {
+            let gap = t - last;
+            if gap > DROPOUT {
+                self.summary.dropouts += 1;
+            }
+            self.summary.longest_gap_s = self.summary.longest_gap_s.max(gap);
+        }
+        self.last_t = Some(self.last_t.map_or(t, |l| l.max(t)));
+        self.summary.samples += 1;
+        let shifted = Sample { t, ..*s };
+        if let Some(p) = self.fusion.update(&shifted) {
+            self.pose = Some(p);
+        }
+    }
+
+    /// Runs the steps due up to the last sample's time (at the end of input).
+    pub fn finish(&mut self, on_step: &mut dyn FnMut(&TraceRow)) -> Summary {
+        if let Some(t) = self.last_t {
+            self.run_until(t, true, on_step);
+        }
+        self.summary.duration_s = self.sim.time();
+        self.summary.steps = self.sim.steps();
+        self.summary.rejected_samples = self.fusion.rejected();
+        self.summary.end = self.sim.totals();
+        self.summary.conversions = self.sim.conversions();
+        self.summary.clone()
+    }
+
+    /// Steps with time `< t` (or `≤ t` when `inclusive`).
+    fn run_until(&mut self, t: f64, inclusive: bool, on_step: &mut dyn FnMut(&TraceRow)) {
+        let Some(pose) = self.pose else { return };
+        let dt = self.sim.scene().dt;
+        loop {
+            let next = (self.sim.steps() + 1) as f64 * dt;
+            if next > t || (!inclusive && next == t) {
+                break;
+            }
+            self.sim.step(&pose.pose);
+            on_step(&self.row(&pose));
+        }
+    }
+
+    fn row(&self, pose: &FusedPose) -> TraceRow {
+        let totals = self.sim.totals();
+        let v = |x: Vector3<f64>| [x.x, x.y, x.z];
+        TraceRow {
+            t: self.sim.time(),
+            up: v(pose.up),
+            pitch: pose.pitch,
+            roll: pose.roll,
+            pos: v(pose.pose.position),
+            acc: v(pose.pose.acceleration),
+            inner: totals.inner,
+            upper: totals.upper,
+            outer: totals.outer,
+            spilled: totals.spilled,
+            com: self.sim.centre_of_mass().map_or([0.0; 3], v),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Scene;
+
+    fn sample(t: f64) -> Sample {
+        Sample {
+            t,
+            buttons: 0,
+            accel_raw: None,
+            accel: Some([0.0, 0.0, 1.0]),
+            gyro: Some([0.0; 3]),
+            gyro_fast: Some([false; 3]),
+            battery: None,
+            motion_plus: true,
+            motion_plus_extension: false,
+        }
+    }
+
+    fn run(times: &[f64]) -> (Vec<f64>, Summary) {
+        let sim = Simulator::new(Scene { dt: 0.01, ..Scene::default() }, 1).unwrap();
+        let mut p = Pipeline::new(sim, FusionParams::default(), None);
+        let mut steps = Vec::new();
+        for &t in times {
+            p.push(&sample(t), &mut |r| steps.push(r.t));
+        }
+        let s = p.finish(&mut |r| steps.push(r.t));
+        (steps, s)
+    }
+
+    #[test]
+    fn steps_follow_the_sample_clock_and_bridge_gaps() {
+        let (steps, s) = run(&[5.0, 5.025, 5.05, 5.6, 5.6, 5.61]);
+        // from the first sample's time: steps at 0.01 … 0.61
+        assert_eq!(steps.len(), 61);
+        assert!((steps[0] - 0.01).abs() < 1e-12 && (steps[60] - 0.61).abs() < 1e-9);
+        assert_eq!((s.samples, s.dropouts), (6, 1));
+        assert!((s.longest_gap_s - 0.55).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_mapping_depends_on_timestamps_only() {
+        let times: Vec<f64> = (0..300).map(|k| k as f64 * 0.0105).collect();
+        assert_eq!(run(&times), run(&times));
+    }
+}
