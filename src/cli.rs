@@ -32,6 +32,39 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Play live: remote → fusion → simulator (→ viewer).
+    Play {
+        /// The remote's HID path (default: the first one found).
+        #[arg(long)]
+        device: Option<String>,
+        /// Use the emulated remote.
+        #[arg(long, conflicts_with = "device")]
+        emulate: bool,
+        /// With --emulate: play a scripted motion (slide, tosses, throw-out, flip, shake, spin).
+        #[arg(long, requires = "emulate")]
+        script: Option<String>,
+        /// Record the play to this file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// A scene file.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// No viewer: print the summary at the end.
+        #[arg(long)]
+        headless: bool,
+        /// Write the trace here.
+        #[arg(long)]
+        trace: Option<PathBuf>,
+        /// Stop after this many seconds (default: the script's length, or Ctrl-C).
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// The simulator's seed.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
+        /// Print the summary as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Replay a recording through decoding, fusion and the simulator.
     Replay {
         /// The recording (*.jsonl).
@@ -57,6 +90,26 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+    },
+    /// Write a recording of a remote's raw reports (no simulation).
+    Record {
+        /// The recording to write (*.jsonl).
+        file: PathBuf,
+        /// The remote's HID path (default: the first one found).
+        #[arg(long)]
+        device: Option<String>,
+        /// Use the emulated remote.
+        #[arg(long, conflicts_with = "device")]
+        emulate: bool,
+        /// With --emulate: the scripted motion (slide, tosses, throw-out, flip, shake, spin).
+        #[arg(long, requires = "emulate")]
+        script: Option<String>,
+        /// How long (default: the script's length, or until Ctrl-C).
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// The simulator seed written into the header.
+        #[arg(long, default_value_t = 7)]
+        seed: u64,
     },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {

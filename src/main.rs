@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use chahan::cli::{Cli, Command};
 use chahan::replay::{self, ReplayOptions, UsageError};
 use chahan::{calibrate, devices, remote};
-use clap::{CommandFactory, Parser};
+use clap::Parser;
 use wiimote::emulator::{EmulatorConfig, Pacing};
 
 fn main() -> ExitCode {
@@ -23,7 +23,9 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         None => {
-            Cli::command().print_help()?;
+            // The demo: the built-in toss recording (headless until the viewer exists).
+            println!("{}", replay::replay_demo(&ReplayOptions::default())?);
+            println!("(run `chahan --help` for the commands)");
             Ok(())
         }
         Some(Command::Devices) => devices::run(),
@@ -36,6 +38,39 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 println!("{summary}");
             }
+            Ok(())
+        }
+        Some(Command::Play { device, emulate, script, record, scene, headless: _, trace, seconds, seed, json }) => {
+            // The viewer is not built yet: play runs headless.
+            let stop = interrupt_flag()?;
+            let input = chahan::record::RecordOptions { device, emulate, script, seconds, seed };
+            let summary = chahan::play::play(&chahan::play::PlayOptions { input, record, scene, trace }, stop)?;
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                println!(
+                    "played {:.2} s ({} steps), latency median {:.2} ms (p99 {:.2} ms); end: inner {:.1} cm³, spilled {:.1} cm³",
+                    summary.run.duration_s,
+                    summary.run.steps,
+                    summary.latency_median_ms,
+                    summary.latency_p99_ms,
+                    summary.run.end.inner * 1e6,
+                    summary.run.end.spilled * 1e6
+                );
+            }
+            match &summary.lost {
+                Some(why) => Err(anyhow::anyhow!(
+                    "{why}{}",
+                    summary.recording.as_ref().map(|r| format!("; the recording so far is in {r}")).unwrap_or_default()
+                )),
+                None => Ok(()),
+            }
+        }
+        Some(Command::Record { file, device, emulate, script, seconds, seed }) => {
+            let stop = interrupt_flag()?;
+            let opts = chahan::record::RecordOptions { device, emulate, script, seconds, seed };
+            let n = chahan::record::record(&file, &opts, &stop)?;
+            println!("wrote {} ({n} data reports)", file.display());
             Ok(())
         }
         Some(Command::Decode { file }) => {
@@ -53,6 +88,16 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
     }
+}
+
+/// A flag that Ctrl-C sets (the loops then end cleanly, files flushed).
+fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    // (one handler per process: every command that needs it asks once)
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let f = flag.clone();
+    ctrlc::set_handler(move || f.store(true, std::sync::atomic::Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    Ok(flag)
 }
 
 /// Makes sure `path` can be written before any measuring starts.

@@ -282,9 +282,16 @@ impl Writer {
         self.line(t, "out", report)
     }
 
-    fn line(&mut self, t: f64, key: &str, report: &[u8]) -> std::io::Result<()> {
+    /// The time a report read at host time `t` is stored with: seconds since
+    /// the first report, rounded to the microsecond. A live play feeds its
+    /// samples with these times, so its replay is bit-identical.
+    pub fn stored_time(&mut self, t: f64) -> f64 {
         let t0 = *self.first_t.get_or_insert(t);
-        let rel = ((t - t0).max(0.0) * 1e6).round() / 1e6;
+        ((t - t0).max(0.0) * 1e6).round() / 1e6
+    }
+
+    fn line(&mut self, t: f64, key: &str, report: &[u8]) -> std::io::Result<()> {
+        let rel = self.stored_time(t);
         writeln!(self.out, "{{\"t\": {rel}, \"{key}\": \"{}\"}}", to_hex(report))?;
         if self.last_flush.elapsed() >= Duration::from_millis(100) {
             self.flush()?;

@@ -76,9 +76,22 @@ pub struct ReplaySummary {
     pub file_warnings: Vec<String>,
 }
 
+/// The toss recording, built in: what `chahan` with no arguments replays.
+pub const DEMO: (&str, &str) = ("recordings/tosses.jsonl", include_str!("../recordings/tosses.jsonl"));
+
 /// Replays a recording headless, as fast as possible.
 pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
-    let rec = recording::read(path)?;
+    replay_recording(&recording::read(path)?, path, opts)
+}
+
+/// Replays the built-in demo recording.
+pub fn replay_demo(opts: &ReplayOptions) -> Result<ReplaySummary> {
+    let path = Path::new(DEMO.0);
+    replay_recording(&recording::parse(path, DEMO.1)?, path, opts)
+}
+
+fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
+    let rec = rec.clone();
     let mut scene = scene_for(&rec, opts.scene.as_deref(), path)?;
     scene.texture_sliding = false; // only the viewer draws it
     let sim = Simulator::new(scene, opts.seed.unwrap_or(rec.header.seed))?;

@@ -362,9 +362,11 @@ impl Fusion {
     fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
         let tau = self.params.translation_time_constant;
         let keep = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+        // A clipped reading still points the right way and is a lower bound
+        // on the magnitude: far closer to the truth than no acceleration.
         let acc = match accel {
-            Some(a) if !self.clipped(&a) => self.orientation() * a * GRAVITY - Vector3::new(0.0, 0.0, GRAVITY),
-            _ => Vector3::zeros(),
+            Some(a) => self.orientation() * a * GRAVITY - Vector3::new(0.0, 0.0, GRAVITY),
+            None => Vector3::zeros(),
         };
         // exact for a constant acceleration over the step, with both leaks
         self.velocity = self.velocity * keep + acc * (tau * (1.0 - keep));

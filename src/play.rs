@@ -1,0 +1,207 @@
+//! `chahan play`: live. An input thread owns the remote (real or emulated)
+//! and sends timestamped samples over a channel to the simulation thread,
+//! which runs fusion and simulator at the fixed step against the samples'
+//! own timestamps; the raw reports go to the recorder as they are read.
+//! Ctrl-C ends play cleanly (recording flushed, summary printed); a lost
+//! remote ends it with an error and the recording kept.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use crossbeam_channel::{Receiver, Sender, bounded};
+use serde::Serialize;
+use wiimote::emulator::Pacing;
+use wiimote::{Event, Sample, Transport, Wiimote};
+
+use crate::fusion::FusionParams;
+use crate::record::{self, RecordOptions, check_writable, header_for};
+use crate::recording::Writer;
+use crate::replay::read_scene;
+use crate::runtime::{Pipeline, Summary, TraceRow};
+use crate::sim::{Scene, Simulator};
+
+/// What to play with.
+#[derive(Debug, Clone, Default)]
+pub struct PlayOptions {
+    /// The remote (real, or emulated with an optional script).
+    pub input: RecordOptions,
+    /// Record to this file.
+    pub record: Option<PathBuf>,
+    /// A scene file.
+    pub scene: Option<PathBuf>,
+    /// Write the trace here.
+    pub trace: Option<PathBuf>,
+}
+
+/// What the input thread sends.
+enum Input {
+    /// A sample with its stored (recording) time and when it was read.
+    Sample(Sample, Instant),
+    /// The remote is gone (the message), or the input ended.
+    End(Option<String>),
+}
+
+/// What play reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlaySummary {
+    /// Run figures.
+    #[serde(flatten)]
+    pub run: Summary,
+    /// Median time from a report read to its steps done (ms).
+    pub latency_median_ms: f64,
+    /// 99th percentile of the same (ms).
+    pub latency_p99_ms: f64,
+    /// The recording written, if any.
+    pub recording: Option<String>,
+    /// Why play ended early (the remote lost), if it did.
+    pub lost: Option<String>,
+}
+
+/// Plays until the script ends, Ctrl-C (`stop`), or the remote is lost.
+pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
+    if let Some(p) = &opts.record {
+        check_writable(p)?;
+    }
+    if let Some(p) = &opts.trace {
+        check_writable(p)?;
+    }
+    let scene = match &opts.scene {
+        Some(f) => read_scene(f)?,
+        None => Scene::default(),
+    };
+    // a scripted emulator runs on its own clock, as fast as it can
+    let pacing = if opts.input.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
+    let (open, source, script) = record::open(&opts.input, pacing)?;
+    let seconds = opts.input.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
+    let header =
+        header_for(open.remote.info(), open.product_id, source, opts.input.seed, script.map(|s| s.about.to_string()));
+    let writer = match &opts.record {
+        Some(p) => Some(Writer::create(p, &header).with_context(|| format!("cannot write {}", p.display()))?),
+        None => None,
+    };
+    let (tx, rx) = bounded::<Input>(1024);
+    let input_stop = stop.clone();
+    let input = thread::spawn(move || input_loop(open.remote, writer, seconds, &input_stop, &tx));
+    let sim = Simulator::new(scene, opts.input.seed)?;
+    let mut summary = simulate(Pipeline::new(sim, FusionParams::default(), None), &rx, opts.trace.as_deref())?;
+    stop.store(true, Ordering::Relaxed);
+    let written = input.join().map_err(|_| anyhow::anyhow!("the input thread failed"))?;
+    written.context("cannot write the recording")?;
+    summary.recording = opts.record.as_ref().map(|p| p.display().to_string());
+    Ok(summary)
+}
+
+/// The input thread: reads, records, and sends samples with their stored time.
+fn input_loop<T: Transport>(
+    mut remote: Wiimote<T>,
+    mut writer: Option<Writer>,
+    seconds: f64,
+    stop: &AtomicBool,
+    tx: &Sender<Input>,
+) -> std::io::Result<()> {
+    let start = remote.now();
+    let mut stored = TimeBase::default();
+    let end = loop {
+        if stop.load(Ordering::Relaxed) || remote.now() - start >= seconds {
+            break None;
+        }
+        let event = remote.poll(Duration::from_millis(20));
+        let read_at = Instant::now();
+        let raw = remote.take_raw();
+        for r in &raw {
+            stored.note(r.t);
+        }
+        if let Some(w) = writer.as_mut() {
+            for r in &raw {
+                match r.direction {
+                    wiimote::Direction::In => w.input(r.t, &r.bytes)?,
+                    wiimote::Direction::Out => w.output(r.t, &r.bytes)?,
+                }
+            }
+        }
+        match event {
+            Ok(Some(Event::Sample(s))) => {
+                let sample = Sample { t: stored.of(s.t), ..s };
+                if tx.send(Input::Sample(sample, read_at)).is_err() {
+                    break None;
+                }
+            }
+            Ok(_) => {}
+            Err(e) => break Some(e.to_string()),
+        }
+    };
+    if let Some(w) = writer.as_mut() {
+        w.flush()?;
+    }
+    let _ = tx.send(Input::End(end));
+    Ok(())
+}
+
+/// The recording's time base: seconds since the first report read,
+/// rounded to the microsecond, exactly as [`Writer`] stores them.
+#[derive(Default)]
+struct TimeBase {
+    first: Option<f64>,
+}
+
+impl TimeBase {
+    fn note(&mut self, t: f64) {
+        self.first.get_or_insert(t);
+    }
+
+    fn of(&mut self, t: f64) -> f64 {
+        let t0 = *self.first.get_or_insert(t);
+        ((t - t0).max(0.0) * 1e6).round() / 1e6
+    }
+}
+
+/// The simulation thread's loop.
+fn simulate(mut pipeline: Pipeline, rx: &Receiver<Input>, trace: Option<&Path>) -> Result<PlaySummary> {
+    let mut out = match trace {
+        Some(p) => Some(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("cannot write {}", p.display()))?,
+        )),
+        None => None,
+    };
+    let mut failed: Option<std::io::Error> = None;
+    let mut write = |row: &TraceRow| {
+        if let (Some(w), None) = (out.as_mut(), failed.as_ref()) {
+            use std::io::Write as _;
+            if let Err(e) =
+                serde_json::to_writer(&mut *w, row).map_err(std::io::Error::from).and_then(|()| w.write_all(b"\n"))
+            {
+                failed = Some(e);
+            }
+        }
+    };
+    let mut latencies = Vec::new();
+    let mut lost = None;
+    for msg in rx.iter() {
+        match msg {
+            Input::Sample(s, read_at) => {
+                pipeline.push(&s, &mut write);
+                latencies.push(read_at.elapsed().as_secs_f64() * 1e3);
+            }
+            Input::End(reason) => {
+                lost = reason;
+                break;
+            }
+        }
+    }
+    let run = pipeline.finish(&mut write);
+    if let Some(e) = failed {
+        anyhow::bail!("cannot write the trace: {e}");
+    }
+    if let Some(mut w) = out {
+        use std::io::Write as _;
+        w.flush().context("cannot write the trace")?;
+    }
+    latencies.sort_by(f64::total_cmp);
+    let pick =
+        |q: f64| latencies.get(((latencies.len() as f64 - 1.0) * q).round().max(0.0) as usize).copied().unwrap_or(0.0);
+    Ok(PlaySummary { run, latency_median_ms: pick(0.5), latency_p99_ms: pick(0.99), recording: None, lost })
+}

@@ -1,0 +1,132 @@
+//! `chahan record`: a remote's raw reports written as a recording, with no
+//! simulation. With `--emulate --script NAME` the emulated remote plays a
+//! scripted motion on its own clock (as fast as the CPU goes).
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result, bail};
+use wiimote::emulator::{EmulatorConfig, Pacing};
+use wiimote::transport::hid::DeviceDescription;
+use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
+
+use crate::recording::{self, DeviceId, Header, Writer};
+use crate::remote::{self, OpenRemote};
+use crate::scripts;
+
+/// The header for a recording of a remote that completed its handshake.
+pub fn header_for(info: &DeviceInfo, product_id: u16, source: &str, seed: u64, notes: Option<String>) -> Header {
+    Header {
+        format: recording::FORMAT.into(),
+        version: recording::VERSION,
+        source: source.into(),
+        device: DeviceId {
+            vendor_id: wiimote::protocol::VENDOR_ID,
+            product_id,
+            name: DeviceDescription::model(product_id).into(),
+        },
+        accel_calibration: recording::to_hex(&info.accel_block),
+        motion_plus_calibration: info.motion_plus_block.as_deref().map(recording::to_hex),
+        user_calibration: None,
+        seed,
+        scene: None,
+        notes,
+    }
+}
+
+/// Writes every raw report the driver read or sent since the last call.
+pub fn drain_raw<T: Transport>(remote: &mut Wiimote<T>, out: &mut Writer) -> std::io::Result<()> {
+    for r in remote.take_raw() {
+        match r.direction {
+            Direction::In => out.input(r.t, &r.bytes)?,
+            Direction::Out => out.output(r.t, &r.bytes)?,
+        }
+    }
+    Ok(())
+}
+
+/// Fails before anything starts if `path` cannot be written.
+pub fn check_writable(path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
+    }
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map(|_| ())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// What to record from.
+#[derive(Debug, Clone, Default)]
+pub struct RecordOptions {
+    /// A real remote's path.
+    pub device: Option<String>,
+    /// The emulated remote.
+    pub emulate: bool,
+    /// The script it plays.
+    pub script: Option<String>,
+    /// How long (s); default: the script's length, or until Ctrl-C.
+    pub seconds: Option<f64>,
+    /// The seed written into the header.
+    pub seed: u64,
+}
+
+/// Opens the remote a recording or a play asks for.
+pub fn open(
+    opts: &RecordOptions,
+    pacing: Pacing,
+) -> Result<(OpenRemote, &'static str, Option<&'static scripts::Script>)> {
+    if !opts.emulate {
+        if opts.script.is_some() {
+            bail!("--script needs --emulate");
+        }
+        return Ok((remote::open_device(opts.device.as_deref(), wiimote::Config::default())?, "wiimote", None));
+    }
+    let script = match opts.script.as_deref() {
+        Some(name) => Some(
+            scripts::find(name)
+                .with_context(|| format!("no script named {name}; the scripts are {}", scripts::names()))?,
+        ),
+        None => None,
+    };
+    let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::default() };
+    let open = match script {
+        Some(s) => remote::open_emulator(config, s.motion(), pacing, wiimote::Config::default())?,
+        None => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, wiimote::Config::default())?,
+    };
+    Ok((open, "emulator", script))
+}
+
+/// Records until the time is up or `stop` is set. A remote lost midway ends
+/// the recording with what was read so far on disk, and an error.
+pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u64> {
+    check_writable(path)?;
+    let pacing = if opts.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
+    let (mut open, source, script) = open(opts, pacing)?;
+    let seconds = opts.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
+    let notes = script.map(|s| format!("script {}: {}", s.name, s.about));
+    let header = header_for(open.remote.info(), open.product_id, source, opts.seed, notes);
+    let mut out = Writer::create(path, &header).with_context(|| format!("cannot write {}", path.display()))?;
+    let start = open.remote.now();
+    let mut reports = 0u64;
+    let result = loop {
+        if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
+            break Ok(());
+        }
+        match open.remote.poll(Duration::from_millis(20)) {
+            Ok(Some(wiimote::Event::Sample(_))) => reports += 1,
+            Ok(_) => {}
+            Err(e) => break Err(e),
+        }
+        drain_raw(&mut open.remote, &mut out).with_context(|| format!("cannot write {}", path.display()))?;
+    };
+    drain_raw(&mut open.remote, &mut out)?;
+    out.flush().with_context(|| format!("cannot write {}", path.display()))?;
+    match result {
+        Ok(()) => Ok(reports),
+        Err(e) => Err(anyhow::anyhow!("{e}; the recording so far is in {}", path.display())),
+    }
+}

@@ -1,0 +1,184 @@
+//! The bundled recordings as fixtures: deterministic replays, golden
+//! summaries, the generator, and the program's answers to bad files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use chahan::replay::{ReplayOptions, replay};
+
+const ALL: [&str; 6] = ["slide", "tosses", "throw-out", "flip", "shake", "spin"];
+
+fn bundled(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings").join(format!("{name}.jsonl"))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("chahan-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn chahan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_chahan")).args(args).output().unwrap()
+}
+
+#[test]
+fn every_bundled_recording_replays_to_a_byte_identical_trace() {
+    for name in ALL {
+        let traces: Vec<Vec<u8>> = (0..2)
+            .map(|k| {
+                let t = temp(&format!("{name}-{k}.trace.jsonl"));
+                replay(
+                    &bundled(name),
+                    &ReplayOptions { trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() },
+                )
+                .unwrap();
+                std::fs::read(t).unwrap()
+            })
+            .collect();
+        assert!(!traces[0].is_empty());
+        assert_eq!(traces[0], traces[1], "{name}");
+    }
+}
+
+/// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least)
+const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
+    ("slide", 1200.0, 0.0, 0, 0),
+    ("tosses", 1200.0, 0.0, 3, 0),
+    ("throw-out", 292.1, 907.9, 1, 100),
+    ("flip", 0.0, 1200.0, 1, 100),
+    ("shake", 1200.0, 0.0, 0, 0),
+    ("spin", 1200.0, 0.0, 0, 0),
+];
+
+#[test]
+fn golden_summaries() {
+    for (name, inner, spilled, thrown, particles) in GOLDEN {
+        let s = replay(&bundled(name), &ReplayOptions::default()).unwrap();
+        let e = s.run.end;
+        assert!((e.inner * 1e6 - inner).abs() < 0.5, "{name}: inner {} cm³", e.inner * 1e6);
+        assert!((e.spilled * 1e6 - spilled).abs() < 0.5, "{name}: spilled {} cm³", e.spilled * 1e6);
+        assert!(((e.inner + e.upper + e.outer + e.spilled) - 1.2e-3).abs() < 1.2e-12, "{name}: volume drift");
+        assert_eq!(s.run.conversions.inner_to_upper, thrown, "{name}");
+        assert!(s.run.conversions.upper_to_outer >= particles, "{name}: {:?}", s.run.conversions);
+        assert_eq!((s.decode_warnings, s.run.dropouts), (0, 0), "{name}");
+    }
+}
+
+#[test]
+fn the_generator_recreates_each_bundled_recording_byte_for_byte() {
+    for name in ALL {
+        let out = temp(&format!("{name}.jsonl"));
+        let o = chahan(&["record", out.to_str().unwrap(), "--emulate", "--script", name]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(bundled(name)).unwrap(), "{name}");
+    }
+}
+
+#[test]
+fn a_live_play_and_its_replay_give_the_same_trace() {
+    let (rec, live, again) = (temp("live.jsonl"), temp("live.trace.jsonl"), temp("again.trace.jsonl"));
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let o = chahan(&[
+        "play",
+        "--emulate",
+        "--script",
+        "throw-out",
+        "--headless",
+        "--record",
+        &s(&rec),
+        "--trace",
+        &s(&live),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
+    assert!(a.len() > 10_000);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn ctrl_c_during_play_leaves_a_readable_recording() {
+    let rec = temp("interrupted.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_chahan"))
+        .args(["play", "--emulate", "--headless", "--record", rec.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "Ctrl-C ends play cleanly");
+    let r = chahan::recording::read(&rec).unwrap();
+    assert!(r.warnings.is_empty());
+    let (samples, _) = chahan::recording::decode_samples(&r);
+    assert!(samples.len() > 50, "{} samples recorded", samples.len());
+}
+
+#[test]
+fn bad_recordings_get_one_sentence_naming_file_and_line() {
+    let good = std::fs::read_to_string(bundled("tosses")).unwrap();
+    let lines: Vec<&str> = good.lines().collect();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("not.jsonl", "hello there\n".into(), "is not a chahan recording"),
+        ("version.jsonl", good.replacen("\"version\":1", "\"version\":2", 1), "is a recording of version 2"),
+        ("line.jsonl", format!("{}\n{}\n{{oops\n{}\n", lines[0], lines[1], lines[2]), ":3: not a JSON object"),
+        ("hex.jsonl", format!("{}\n{{\"t\": 0.1, \"report\": \"35zz\"}}\n", lines[0]), ":2: `35zz` is not hex bytes"),
+        (
+            "back.jsonl",
+            format!("{}\n{}\n{{\"t\": 0.0, \"report\": \"3000\"}}\n", lines[0], lines[5]),
+            ":3: time 0 goes back",
+        ),
+    ];
+    for (file, text, want) in cases {
+        let p = temp(file);
+        std::fs::write(&p, text).unwrap();
+        let o = chahan(&["replay", p.to_str().unwrap(), "--headless"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{file}: {err}");
+        assert_eq!(err.lines().count(), 1, "{file}: {err}");
+        assert!(err.contains(file) && err.contains(want), "{file}: {err}");
+    }
+}
+
+#[test]
+fn a_cut_off_last_line_is_replayed_with_a_warning() {
+    let good = std::fs::read_to_string(bundled("tosses")).unwrap();
+    let p = temp("cut.jsonl");
+    std::fs::write(&p, &good[..good.len() - 20]).unwrap();
+    let o = chahan(&["replay", p.to_str().unwrap(), "--headless"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("the last line is cut off"));
+}
+
+#[test]
+fn an_unwritable_output_fails_before_play_starts() {
+    let o = chahan(&["play", "--emulate", "--script", "tosses", "--headless", "--record", "/proc/nope/x.jsonl"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("cannot create the folder /proc/nope"), "{err}");
+    assert!(o.stdout.is_empty(), "nothing was played");
+}
+
+#[test]
+fn the_default_job_replays_the_toss_recording() {
+    let o = chahan(&[]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 3"), "{out}");
+}
+
+#[test]
+fn decode_prints_every_data_report() {
+    let o = chahan(&["decode", bundled("spin").to_str().unwrap()]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert!(rows.len() > 500);
+    assert!(rows.iter().any(|r| r["gyro_fast"][2] == true), "the spin uses the fast range");
+    for key in ["t", "buttons", "accel", "gyro", "gyro_fast"] {
+        assert!(rows[0].get(key).is_some(), "{key}");
+    }
+}
