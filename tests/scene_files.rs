@@ -40,3 +40,27 @@ fn out_of_range_values_and_bad_pans_are_refused() {
     assert!(bad(r#"{"params": {"lambda": 1.5}}"#).to_string().contains("lambda"));
     assert!(bad(r#"{"pan": {"diameter": -0.3}}"#).to_string().contains("diameter"));
 }
+
+#[test]
+fn a_bad_scene_file_is_a_usage_error_naming_the_key() {
+    let dir = std::env::temp_dir().join(format!("chahan-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tosses.jsonl");
+    for (name, text, want) in [
+        ("unknown.json", r#"{"params": {"tee": 1}}"#, "unknown field `tee`"),
+        ("type.json", r#"{"dt": "fast"}"#, "invalid type"),
+        ("negative.json", r#"{"rice_volume": -1}"#, "rice_volume = -1 is out of range"),
+        ("concave.json", r#"{"pan": {"polygon": [[0,0],[0.3,0],[0.15,0.05],[0.3,0.3],[0,0.3]]}}"#, "not convex"),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_chahan"))
+            .args(["replay", rec.to_str().unwrap(), "--headless", "--scene", p.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.contains(name) && err.contains(want), "{name}: {err}");
+    }
+}

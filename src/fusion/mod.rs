@@ -80,7 +80,8 @@ pub struct FusionParams {
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
     pub max_gap: f64,
-    /// Gain of the cheap filter (1/s). 0.2: measured best (0.05: 2.36° mean, 1: 4.51°).
+    /// Gain of the cheap filter (1/s). 0.1: mean 1.93°, worst 8.34° on the BROAD
+    /// trials (0.05: 1.81°/9.40°, 0.2: 2.36°/8.51°, 0.4: 3.19°/12.4°).
     pub cheap_gain: f64,
     /// Translation: time constant of the leaks back to rest (s). 0.4 s.
     pub translation_time_constant: f64,
@@ -101,7 +102,7 @@ impl Default for FusionParams {
             rest_time: 1.5,
             bias_time_constant: 2.0,
             max_gap: 0.25,
-            cheap_gain: 0.2,
+            cheap_gain: 0.1,
             translation_time_constant: 0.4,
         }
     }
@@ -349,7 +350,14 @@ impl Fusion {
                     }
                     return;
                 }
-                w += err * p.cheap_gain;
+                // rotate toward the measurement by the fraction 1 − e^{−k·dt} of
+                // the error angle: exact for the linear feedback, stable for any
+                // gain and step (adding `k·err` to the rate diverges at k·dt > 2)
+                let fraction = 1.0 - (-p.cheap_gain * dt).exp();
+                let angle = err.norm().min(1.0).asin();
+                if angle > 0.0 && dt > 0.0 {
+                    w += err.normalize() * (angle * fraction / dt);
+                }
             }
         }
         if dt > 0.0 && dt <= p.max_gap && gyro.is_some() {
