@@ -1,6 +1,8 @@
 //! The fuzz targets' seed corpora (`fuzz/seeds/`) and random mutations of
 //! them, run as ordinary property tests: the same parsers of outside data
-//! never panic. (`cargo fuzz run TARGET fuzz/seeds/TARGET` explores further.)
+//! never panic. To fuzz further (new inputs go to the ignored first folder):
+//! `RUSTC_BOOTSTRAP=1 cargo fuzz run TARGET fuzz/corpus/TARGET fuzz/seeds/TARGET`
+//! from `fuzz/` (targets: input_report, recording, scene).
 
 use std::path::Path;
 
