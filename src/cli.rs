@@ -111,6 +111,15 @@ pub enum Command {
         #[arg(long, default_value_t = 7)]
         seed: u64,
     },
+    /// The error-against-run-time report: writes report.md, report.json and plots.
+    Report {
+        /// A reduced set for CI (under a minute).
+        #[arg(long)]
+        quick: bool,
+        /// Where to write (default: report/).
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+    },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {
         /// The recording (*.jsonl).

@@ -15,6 +15,7 @@ pub mod record;
 pub mod recording;
 pub mod remote;
 pub mod replay;
+pub mod report;
 pub mod runtime;
 pub mod scripts;
 pub mod sim;

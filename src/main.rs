@@ -73,6 +73,25 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {} ({n} data reports)", file.display());
             Ok(())
         }
+        Some(Command::Report { quick, out }) => {
+            let plan = chahan::report::Plan::new(quick);
+            let bar = indicatif::ProgressBar::new(plan.units());
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            let report = chahan::report::run(quick, &mut |msg| {
+                if msg.is_empty() {
+                    bar.inc(1);
+                } else {
+                    bar.set_message(msg.to_string());
+                }
+            })?;
+            bar.finish_and_clear();
+            chahan::report::output::write(&report, &out)?;
+            println!("wrote {}/report.md, report.json, work_precision.svg, cost_per_cells.svg", out.display());
+            Ok(())
+        }
         Some(Command::Decode { file }) => {
             let stdout = std::io::stdout();
             let mut out = std::io::BufWriter::new(stdout.lock());

@@ -8,12 +8,26 @@
 //! reported. So a replay is bit-identical to the live play it recorded, at
 //! any replay speed.
 
+use std::time::Instant;
+
 use nalgebra::Vector3;
 use serde::Serialize;
 use wiimote::Sample;
 
 use crate::fusion::{FusedPose, Fusion, FusionParams};
-use crate::sim::{ConversionCounts, Simulator, Totals};
+use crate::sim::{ConversionCounts, Simulator, StageTimes, Totals};
+
+/// Wall times measured around each step and fusion update, when profiling
+/// (outside the simulation: nothing in it reads them).
+#[derive(Debug, Clone, Default)]
+pub struct Profile {
+    /// Whole step (s).
+    pub steps: Vec<f64>,
+    /// Per stage of each step.
+    pub stages: Vec<StageTimes>,
+    /// Per fusion update (s).
+    pub fusion: Vec<f64>,
+}
 
 /// One row of the trace format (see the README): everything per step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -74,6 +88,7 @@ pub struct Pipeline {
     last_t: Option<f64>,
     pose: Option<FusedPose>,
     summary: Summary,
+    profile: Option<Profile>,
 }
 
 impl Pipeline {
@@ -86,7 +101,19 @@ impl Pipeline {
             last_t: None,
             pose: None,
             summary: Summary::default(),
+            profile: None,
         }
+    }
+
+    /// Times every step, stage and fusion update from now on.
+    pub fn set_profiling(&mut self) {
+        self.sim.set_profiling(true);
+        self.profile = Some(Profile::default());
+    }
+
+    /// The times measured, when profiling.
+    pub fn take_profile(&mut self) -> Option<Profile> {
+        self.profile.take()
     }
 
     /// The simulator.
@@ -115,7 +142,12 @@ impl Pipeline {
         self.last_t = Some(self.last_t.map_or(t, |l| l.max(t)));
         self.summary.samples += 1;
         let shifted = Sample { t, ..*s };
-        if let Some(p) = self.fusion.update(&shifted) {
+        let start = self.profile.as_ref().map(|_| Instant::now());
+        let fused = self.fusion.update(&shifted);
+        if let (Some(p), Some(start)) = (self.profile.as_mut(), start) {
+            p.fusion.push(start.elapsed().as_secs_f64());
+        }
+        if let Some(p) = fused {
             self.pose = Some(p);
         }
     }
@@ -142,7 +174,12 @@ impl Pipeline {
             if next > t || (!inclusive && next == t) {
                 break;
             }
+            let start = self.profile.as_ref().map(|_| Instant::now());
             self.sim.step(&pose.pose);
+            if let (Some(p), Some(start)) = (self.profile.as_mut(), start) {
+                p.steps.push(start.elapsed().as_secs_f64());
+                p.stages.push(self.sim.stage_times().unwrap_or_default());
+            }
             on_step(&self.row(&pose));
         }
     }

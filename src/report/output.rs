@@ -1,0 +1,236 @@
+//! Writing the report: `report.json`, `report.md` and SVG plots.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+
+use super::{GRIDS, Report, THESIS_FPS};
+
+/// Writes the three outputs into `dir`.
+pub fn write(report: &Report, dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let json = serde_json::to_string_pretty(report)?;
+    std::fs::write(dir.join("report.json"), json + "\n").with_context(|| format!("cannot write {}", dir.display()))?;
+    std::fs::write(dir.join("report.md"), markdown(report))
+        .with_context(|| format!("cannot write {}", dir.display()))?;
+    work_precision(report, &dir.join("work_precision.svg"))?;
+    cost_per_cells(report, &dir.join("cost_per_cells.svg"))?;
+    Ok(())
+}
+
+fn thesis_fps(cells: usize) -> Option<f64> {
+    THESIS_FPS.iter().find(|(g, _)| g * g == cells).map(|(_, f)| *f)
+}
+
+/// The Markdown report.
+pub fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# chahan report{}\n", if r.quick { " (--quick)" } else { "" });
+    let _ = writeln!(
+        s,
+        "Machine: {} ({} logical cores); one core used; medians of one run.\n",
+        r.machine.cpu, r.machine.cores
+    );
+    let _ = writeln!(s, "## Step cost and error per grid and step (table 4.1)\n");
+    let _ = writeln!(
+        s,
+        "The thesis's FPS are whole frames with rendering on a 2.5 GHz Core 2 (E5200); here a step is the simulation alone, so the ratio (thesis frame over the median step with rice in the air) is an upper bound on the speed-up of the model.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| recording | cells (heightfield / field) | dt (s) | step median (µs) | p99 (µs) | rice in the air: median (µs) | inner / field / particles / conversions (µs) | CPU s per sim s | CoM RMSE (m) | heightfield L1 | spilled diff (cm³) | mass drift | thesis frame (µs) | ratio |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for g in &r.grid_runs {
+        let thesis = thesis_fps(g.heightfield_cells).map(|f| 1e6 / f);
+        let _ = writeln!(
+            s,
+            "| {} | {} / {} | 1/{:.0} | {:.1} | {:.1} | {:.1} | {:.1} / {:.1} / {:.1} / {:.1} | {:.4} | {} | {} | {:.2} | {:.1e} | {} | {} |",
+            g.recording,
+            g.heightfield_cells,
+            g.field_cells,
+            1.0 / g.dt_s,
+            g.step_median_us,
+            g.step_p99_us,
+            g.air_step_median_us,
+            g.stages.inner,
+            g.stages.field,
+            g.stages.particles,
+            g.stages.conversions,
+            g.cpu_s_per_sim_s,
+            if g.reference { "reference".into() } else { format!("{:.2e}", g.com_rmse_m) },
+            if g.reference { "-".into() } else { format!("{:.3}", g.heightfield_l1) },
+            g.spilled_diff_m3 * 1e6,
+            g.mass_drift,
+            thesis.map_or("-".into(), |t| format!("{t:.0}")),
+            thesis.map_or("-".into(), |t| format!(
+                "{:.0}×",
+                t / if g.air_step_median_us > 0.0 { g.air_step_median_us } else { g.step_median_us.max(1e-9) }
+            )),
+        );
+    }
+    if !r.dt_slopes.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nConvergence: slope of log(CoM error) over log(dt) per grid (1 = first order): {}\n",
+            r.dt_slopes.iter().map(|(g, k)| format!("{g}²: {k:.2}")).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nPlots: `work_precision.svg` (error against CPU time per simulated second, a curve per grid, a point per step), `cost_per_cells.svg` (step cost against field cells).\n"
+    );
+    let _ = writeln!(s, "## The upper rice as free particles or as the probability field (table 4.2)\n");
+    let _ = writeln!(
+        s,
+        "| servings | particles | free particles (s/step) | probability field (s/step) | thesis: particles | thesis: field |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for u in &r.upper_cost {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2e} | {:.2e} | {:.1e} | {:.1e} |",
+            u.servings, u.particles, u.particles_s, u.field_s, u.thesis_s.0, u.thesis_s.1
+        );
+    }
+    let _ = writeln!(s, "\n## Rice in flight against free fall\n");
+    let _ = writeln!(
+        s,
+        "| recording | flights | CoM RMSE to the parabola (m) | max (m) | time within 1 cm of the apex: model (s) | parabola (s) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for b in &r.ballistic {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.4} | {:.4} | {:.3} | {:.3} |",
+            b.recording, b.flights, b.rmse_m, b.max_m, b.model_near_apex_s, b.parabola_near_apex_s
+        );
+    }
+    let _ = writeln!(s, "\n## Fusion on the bundled BROAD trials\n");
+    let _ = writeln!(s, "| filter | trials | mean RMSE (°) | worst (°) | ns per update |");
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    for f in &r.fusion_runs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} | {:.2} | {:.0} |",
+            f.filter, f.trials, f.mean_deg, f.worst_deg, f.ns_per_update
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nOfficial VQF 2.1.2 on all twelve BROAD trials re-encoded as remote recordings (measured outside this program): mean 1.88°, median 0.66°, worst 15.6°."
+    );
+    if r.peer_runs.is_empty() {
+        let _ = writeln!(s, "\n## Rigid-body peer\n\nNot run: the rapier3d peer is not built yet.");
+    }
+    s
+}
+
+fn series_color(i: usize) -> RGBColor {
+    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)][i % 4]
+}
+
+fn work_precision(r: &Report, path: &Path) -> Result<()> {
+    let pts: Vec<_> =
+        r.grid_runs.iter().filter(|g| !g.reference && g.com_rmse_m > 0.0 && g.cpu_s_per_sim_s > 0.0).collect();
+    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let (x0, x1) = bounds(pts.iter().map(|g| g.cpu_s_per_sim_s));
+    let (y0, y1) = bounds(pts.iter().map(|g| g.com_rmse_m));
+    let mut chart = ChartBuilder::on(&root)
+        .caption("error against run time (per recording and grid; points: dt)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("CPU seconds per simulated second")
+        .y_desc("centre-of-mass RMSE to the reference (m)")
+        .draw()
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    for (i, g) in GRIDS.iter().enumerate() {
+        for rec in unique(pts.iter().map(|p| p.recording.clone())) {
+            let mut line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.heightfield_cells == g * g && p.recording == rec)
+                .map(|p| (p.cpu_s_per_sim_s, p.com_rmse_m))
+                .collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            if line.is_empty() {
+                continue;
+            }
+            let c = series_color(i);
+            chart
+                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
+                .map_err(|e| anyhow::anyhow!("plot: {e}"))?
+                .label(format!("{g}² cells, {rec}"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+            chart
+                .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    Ok(())
+}
+
+fn cost_per_cells(r: &Report, path: &Path) -> Result<()> {
+    let pts: Vec<(f64, f64)> = r
+        .grid_runs
+        .iter()
+        .filter(|g| (g.dt_s - 1.0 / 240.0).abs() < 1e-9)
+        .map(|g| (g.field_cells as f64, g.step_median_us))
+        .collect();
+    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let (x0, x1) = bounds(pts.iter().map(|p| p.0));
+    let (y0, y1) = bounds(pts.iter().map(|p| p.1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption("cost of a step against cells (dt = 1/240 s)", ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("field cells")
+        .y_desc("median step (µs)")
+        .draw()
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, series_color(0).filled())))
+        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+    Ok(())
+}
+
+fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let v: Vec<f64> = values.filter(|v| *v > 0.0 && v.is_finite()).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(0.0, f64::max);
+    if v.is_empty() { (1e-6, 1.0) } else { (lo / 1.5, hi * 1.5) }
+}
+
+fn unique(items: impl Iterator<Item = String>) -> Vec<String> {
+    let mut v: Vec<String> = items.collect();
+    v.sort();
+    v.dedup();
+    v
+}

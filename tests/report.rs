@@ -1,0 +1,51 @@
+//! `chahan report --quick` writes all three outputs, with the documented
+//! keys and only finite numbers.
+
+use std::process::Command;
+
+fn all_finite(v: &serde_json::Value) -> bool {
+    match v {
+        serde_json::Value::Number(n) => n.as_f64().is_some_and(f64::is_finite),
+        serde_json::Value::Array(a) => a.iter().all(all_finite),
+        serde_json::Value::Object(o) => o.values().all(all_finite),
+        _ => true,
+    }
+}
+
+#[test]
+fn the_quick_report_writes_markdown_json_and_plots() {
+    let out = std::env::temp_dir().join(format!("chahan-report-{}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_chahan")).args(["report", "--quick", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["report.md", "report.json", "work_precision.svg", "cost_per_cells.svg"] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 200, "{f}");
+    }
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert!(all_finite(&j));
+    assert!(j["machine"]["cpu"].is_string() && j["machine"]["cores"].as_u64().unwrap() >= 1);
+    let runs = j["grid_runs"].as_array().unwrap();
+    for key in [
+        "recording",
+        "heightfield_cells",
+        "field_cells",
+        "dt_s",
+        "step_median_us",
+        "step_p99_us",
+        "com_rmse_m",
+        "heightfield_l1",
+        "mass_drift",
+    ] {
+        assert!(runs.iter().all(|r| r.get(key).is_some()), "grid_runs.{key}");
+    }
+    let cells: Vec<u64> = runs.iter().map(|r| r["heightfield_cells"].as_u64().unwrap()).collect();
+    assert!(cells.contains(&441) && cells.contains(&1521), "{cells:?}");
+    assert!(runs.iter().all(|r| r["mass_drift"].as_f64().unwrap() <= 1e-9));
+    for key in ["filter", "mean_deg", "worst_deg", "ns_per_update"] {
+        assert!(j["fusion_runs"].as_array().unwrap().iter().all(|r| r.get(key).is_some()), "fusion_runs.{key}");
+    }
+    assert!(j["peer_runs"].is_array());
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("table 4.1") && md.contains("table 4.2") && md.contains("E5200"));
+    std::fs::remove_dir_all(out).ok();
+}
