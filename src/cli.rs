@@ -119,6 +119,9 @@ pub enum Command {
         /// Where to write (default: report/).
         #[arg(long, default_value = "report")]
         out: PathBuf,
+        /// The rigid-body peer's results (`cargo run --release -p chahan-peer --features rapier -- --out FILE`).
+        #[arg(long)]
+        peer: Option<PathBuf>,
     },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {

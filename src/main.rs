@@ -73,7 +73,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {} ({n} data reports)", file.display());
             Ok(())
         }
-        Some(Command::Report { quick, out }) => {
+        Some(Command::Report { quick, out, peer }) => {
             let plan = chahan::report::Plan::new(quick);
             let bar = indicatif::ProgressBar::new(plan.units());
             bar.set_style(
@@ -88,6 +88,10 @@ fn run(cli: Cli) -> Result<()> {
                 }
             })?;
             bar.finish_and_clear();
+            let mut report = report;
+            if let Some(p) = peer {
+                report.peer_runs = chahan::report::read_peer(&p)?;
+            }
             chahan::report::output::write(&report, &out)?;
             println!("wrote {}/report.md, report.json, work_precision.svg, cost_per_cells.svg", out.display());
             Ok(())

@@ -35,6 +35,11 @@ impl Script {
     pub fn orientation_at(&self, t: f64) -> UnitQuaternion<f64> {
         (self.orientation)(t)
     }
+
+    /// The true position at `t` (world, m, relative to rest).
+    pub fn position_at(&self, t: f64) -> Vector3<f64> {
+        (self.position)(t)
+    }
 }
 
 /// 0 before `a`, 1 after `b`, smooth (C¹) in between.

@@ -42,3 +42,18 @@ fn the_cheap_filter_is_good_on_gentle_motion_and_fails_on_fast_rotation() {
     let main = run("07_undisturbed_fast_rotation_B", &FusionParams::default());
     assert!(fast.rmse_deg > 2.0 * main.rmse_deg, "{fast:?} vs {main:?}");
 }
+
+#[test]
+fn the_vqf_reference_fails_where_the_accelerometer_clips_and_chahan_does_not() {
+    // the published reference: official VQF gives 15.6° on this trial
+    let vqf = run(
+        "18_undisturbed_fast_translation_with_breaks_B",
+        &FusionParams { filter: Filter::Vqf, ..FusionParams::default() },
+    );
+    assert!((vqf.rmse_deg - 15.6).abs() < 1.0, "{vqf:?}");
+    let ours = run("18_undisturbed_fast_translation_with_breaks_B", &FusionParams::default());
+    assert!(ours.rmse_deg * 5.0 < vqf.rmse_deg);
+    // and it is the anchor where nothing clips
+    let clean = run("02_undisturbed_slow_rotation_B", &FusionParams { filter: Filter::Vqf, ..FusionParams::default() });
+    assert!(clean.rmse_deg < 1.5, "{clean:?}");
+}

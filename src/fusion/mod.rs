@@ -43,6 +43,60 @@ pub enum Filter {
     /// not by its integral term, which fast motion corrupts): cheaper, far
     /// less accurate under fast motion.
     Cheap,
+    /// Reference: VQF (Laidig & Seel 2023, the `vqf-rs` port), 6D, fed the
+    /// gyro minus a zero-rate taken from the first 0.4 s. For comparison only.
+    Vqf,
+    /// Reference: Madgwick's filter (the `ahrs` crate, β = 0.1), fed the same.
+    /// For comparison only.
+    Madgwick,
+}
+
+/// A reference filter from a crate, and the zero-rate it is fed with.
+struct Reference {
+    filter: ReferenceFilter,
+    zero_rate: Vector3<f64>,
+    rest_samples: Vec<Vector3<f64>>,
+    t0: Option<f64>,
+}
+
+enum ReferenceFilter {
+    Vqf(Box<vqf_rs::VQF>),
+    Madgwick(Box<ahrs::Madgwick<f64>>),
+}
+
+impl Reference {
+    fn new(filter: Filter, dt: f64) -> Option<Self> {
+        let filter = match filter {
+            Filter::Vqf => ReferenceFilter::Vqf(Box::new(vqf_rs::VQF::new(dt, None, None, None))),
+            Filter::Madgwick => ReferenceFilter::Madgwick(Box::new(ahrs::Madgwick::new(dt, 0.1))),
+            Filter::Chahan | Filter::Cheap => return None,
+        };
+        Some(Self { filter, zero_rate: Vector3::zeros(), rest_samples: Vec::new(), t0: None })
+    }
+
+    /// Feeds one sample; returns the orientation (remote → world).
+    fn update(&mut self, t: f64, dt: f64, accel: Vector3<f64>, gyro: Vector3<f64>) -> Option<UnitQuaternion<f64>> {
+        let t0 = *self.t0.get_or_insert(t);
+        if t - t0 < 0.4 {
+            self.rest_samples.push(gyro);
+            self.zero_rate = self.rest_samples.iter().sum::<Vector3<f64>>() / self.rest_samples.len() as f64;
+        }
+        let w = gyro - self.zero_rate;
+        match &mut self.filter {
+            ReferenceFilter::Vqf(v) => {
+                if dt > 0.0 {
+                    v.update_gyr_with_ts([w.x, w.y, w.z], dt);
+                }
+                v.update_acc([accel.x * GRAVITY, accel.y * GRAVITY, accel.z * GRAVITY]);
+                let q = v.quat_6d();
+                UnitQuaternion::try_new(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3), 1e-12)
+            }
+            ReferenceFilter::Madgwick(m) => {
+                use ahrs::Ahrs as _;
+                m.update_imu(&w, &accel).ok().copied()
+            }
+        }
+    }
 }
 
 /// Fusion parameters (a scene's `fusion` key overrides them).
@@ -176,7 +230,7 @@ impl Rest {
 }
 
 /// The fusion filter.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Fusion {
     params: FusionParams,
     q_gyr: UnitQuaternion<f64>,
@@ -195,6 +249,13 @@ pub struct Fusion {
     acceleration: Vector3<f64>,
     last: Option<FusedPose>,
     rejected: u64,
+    reference: Option<Reference>,
+}
+
+impl std::fmt::Debug for Reference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Reference")
+    }
 }
 
 impl Fusion {
@@ -217,6 +278,7 @@ impl Fusion {
             acceleration: Vector3::zeros(),
             last: None,
             rejected: 0,
+            reference: None,
         }
     }
 
@@ -261,6 +323,7 @@ impl Fusion {
         match self.params.filter {
             Filter::Chahan => self.update_chahan(s.t, dt, accel, gyro),
             Filter::Cheap => self.update_cheap(dt, accel, gyro),
+            Filter::Vqf | Filter::Madgwick => self.update_reference(s.t, dt, accel, gyro),
         }
         self.update_translation(dt, accel);
         let pose = self.pose(s.t);
@@ -364,6 +427,21 @@ impl Fusion {
             let q = *self.q_gyr.quaternion();
             let dq = q * nalgebra::Quaternion::new(0.0, w.x, w.y, w.z) * (0.5 * dt);
             self.q_gyr = UnitQuaternion::new_normalize(q + dq);
+        }
+    }
+
+    /// The reference filters, on their own: their orientation is the output.
+    fn update_reference(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        let (Some(a), Some(w)) = (accel, gyro) else { return };
+        if self.reference.is_none() {
+            if dt <= 0.0 {
+                return; // the filters are built with the sample period
+            }
+            self.reference = Reference::new(self.params.filter, dt);
+        }
+        if let Some(q) = self.reference.as_mut().and_then(|r| r.update(t, dt, a, w)) {
+            self.q_inc = UnitQuaternion::identity();
+            self.q_gyr = q;
         }
     }
 

@@ -115,7 +115,7 @@ pub struct FusionRun {
 }
 
 /// A rigid-body engine measured the same way (see the peer crate).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct PeerRun {
     /// Engine.
     pub engine: String,
@@ -125,8 +125,14 @@ pub struct PeerRun {
     pub dt_s: f64,
     /// CPU seconds per simulated second.
     pub cpu_s_per_sim_s: f64,
-    /// Grains that ended outside the pan without being thrown.
+    /// Grains that went through the pan's bottom.
     pub tunnelled: usize,
+}
+
+/// Reads the peer crate's output.
+pub fn read_peer(path: &Path) -> Result<Vec<PeerRun>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{} is not the peer's output: {e}", path.display()))
 }
 
 /// Table 4.2: the upper rice as free particles or as the probability field.
@@ -178,8 +184,8 @@ pub struct Report {
     pub upper_cost: Vec<UpperCost>,
     /// Flight against the parabola.
     pub ballistic: Vec<Ballistic>,
-    /// Slope of log(CoM error) over log(dt) per grid (convergence order).
-    pub dt_slopes: Vec<(usize, f64)>,
+    /// Slope of log(CoM error) over log(dt) per recording and grid (the convergence order).
+    pub dt_slopes: Vec<DtSlope>,
 }
 
 /// The grids of table 4.1 (heightfield cells per side).
@@ -217,7 +223,7 @@ impl Plan {
             Self {
                 recordings: vec!["tosses", "throw-out", "slide", "flip"],
                 settings,
-                filters: vec![Filter::Chahan, Filter::Cheap],
+                filters: vec![Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
             }
         }
@@ -546,13 +552,26 @@ pub fn fusion_runs(filters: &[Filter], tick: &mut dyn FnMut()) -> Result<Vec<Fus
     Ok(out)
 }
 
-/// Least-squares slope of log(error) over log(dt), per grid.
-pub fn dt_slopes(runs: &[GridRun]) -> Vec<(usize, f64)> {
+/// The convergence order in the step at one grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct DtSlope {
+    /// The recording.
+    pub recording: String,
+    /// Heightfield cells per side.
+    pub grid: usize,
+    /// Slope of log(CoM error) over log(dt) (1: first order).
+    pub slope: f64,
+}
+
+/// Least-squares slope of log(error) over log(dt), per recording and grid.
+pub fn dt_slopes(runs: &[GridRun]) -> Vec<DtSlope> {
     let mut out = Vec::new();
-    for g in GRIDS {
+    let mut names: Vec<&str> = runs.iter().map(|r| r.recording.as_str()).collect();
+    names.dedup();
+    for (name, g) in names.iter().flat_map(|n| GRIDS.iter().map(move |g| (*n, *g))) {
         let pts: Vec<(f64, f64)> = runs
             .iter()
-            .filter(|r| r.heightfield_cells == g * g && !r.reference && r.com_rmse_m > 0.0)
+            .filter(|r| r.recording == name && r.heightfield_cells == g * g && !r.reference && r.com_rmse_m > 0.0)
             .map(|r| (r.dt_s.ln(), r.com_rmse_m.ln()))
             .collect();
         if pts.len() >= 2 {
@@ -561,7 +580,7 @@ pub fn dt_slopes(runs: &[GridRun]) -> Vec<(usize, f64)> {
             let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
             let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
             if sxx > 0.0 {
-                out.push((g, sxy / sxx));
+                out.push(DtSlope { recording: name.to_string(), grid: g, slope: sxy / sxx });
             }
         }
     }

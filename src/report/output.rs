@@ -74,8 +74,12 @@ pub fn markdown(r: &Report) -> String {
     if !r.dt_slopes.is_empty() {
         let _ = writeln!(
             s,
-            "\nConvergence: slope of log(CoM error) over log(dt) per grid (1 = first order): {}\n",
-            r.dt_slopes.iter().map(|(g, k)| format!("{g}²: {k:.2}")).collect::<Vec<_>>().join(", ")
+            "\nConvergence in the step: slope of log(CoM error) over log(dt), per recording and grid (1 = first order; on coarse grids the grid's own error against the 39² reference dominates, so the slope flattens): {}\n",
+            r.dt_slopes
+                .iter()
+                .map(|d| format!("{} {}²: {:.2}", d.recording, d.grid, d.slope))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let _ = writeln!(
@@ -122,8 +126,46 @@ pub fn markdown(r: &Report) -> String {
         s,
         "\nOfficial VQF 2.1.2 on all twelve BROAD trials re-encoded as remote recordings (measured outside this program): mean 1.88°, median 0.66°, worst 15.6°."
     );
+    let _ = writeln!(s, "\n## Rigid-body peer\n");
     if r.peer_runs.is_empty() {
-        let _ = writeln!(s, "\n## Rigid-body peer\n\nNot run: the rapier3d peer is not built yet.");
+        let _ = writeln!(
+            s,
+            "Not in this report: run `cargo run --release -p chahan-peer --features rapier -- --out peer.json` (minutes per run), then `chahan report --peer peer.json`."
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "The `tosses` pan motion with the rice as rapier3d balls of 0.6 cm³ (CCD on), against this model on the same motion (21²/23³ cells).\n"
+        );
+        let _ = writeln!(
+            s,
+            "| engine | grains | dt (s) | CPU s per simulated s | grains tunnelled | this model, CPU s per simulated s | ratio |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for p in &r.peer_runs {
+            let ours = r
+                .grid_runs
+                .iter()
+                .find(|g| g.recording == "tosses" && g.heightfield_cells == 441 && (g.dt_s - p.dt_s).abs() < 1e-9)
+                .or_else(|| r.grid_runs.iter().find(|g| g.recording == "tosses" && g.heightfield_cells == 441));
+            let (mine, ratio) = ours.map_or(("-".to_string(), "-".to_string()), |g| {
+                (
+                    format!("{:.4}", g.cpu_s_per_sim_s),
+                    format!("{:.0}×", p.cpu_s_per_sim_s / g.cpu_s_per_sim_s.max(1e-12)),
+                )
+            });
+            let _ = writeln!(
+                s,
+                "| {} | {} | 1/{:.0} | {:.2} | {} | {} | {} |",
+                p.engine,
+                p.grains,
+                1.0 / p.dt_s,
+                p.cpu_s_per_sim_s,
+                p.tunnelled,
+                mine,
+                ratio
+            );
+        }
     }
     s
 }
