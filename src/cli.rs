@@ -46,6 +46,9 @@ pub enum Command {
         /// Record the play to this file.
         #[arg(long)]
         record: Option<PathBuf>,
+        /// A calibration file from `chahan calibrate` (seeds the gyro bias).
+        #[arg(long)]
+        calibration: Option<PathBuf>,
         /// A scene file.
         #[arg(long)]
         scene: Option<PathBuf>,

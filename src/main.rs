@@ -40,11 +40,24 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Some(Command::Play { device, emulate, script, record, scene, headless: _, trace, seconds, seed, json }) => {
+        Some(Command::Play {
+            device,
+            emulate,
+            script,
+            record,
+            calibration,
+            scene,
+            headless: _,
+            trace,
+            seconds,
+            seed,
+            json,
+        }) => {
             // The viewer is not built yet: play runs headless.
             let stop = interrupt_flag()?;
             let input = chahan::record::RecordOptions { device, emulate, script, seconds, seed };
-            let summary = chahan::play::play(&chahan::play::PlayOptions { input, record, scene, trace }, stop)?;
+            let summary =
+                chahan::play::play(&chahan::play::PlayOptions { input, record, scene, trace, calibration }, stop)?;
             if json {
                 println!("{}", serde_json::to_string(&summary)?);
             } else {

@@ -17,7 +17,6 @@ use serde::Serialize;
 use wiimote::emulator::Pacing;
 use wiimote::{Event, Sample, Transport, Wiimote};
 
-use crate::fusion::FusionParams;
 use crate::record::{self, RecordOptions, check_writable, header_for};
 use crate::recording::Writer;
 use crate::replay::read_scene;
@@ -35,6 +34,17 @@ pub struct PlayOptions {
     pub scene: Option<PathBuf>,
     /// Write the trace here.
     pub trace: Option<PathBuf>,
+    /// The user's calibration file (`chahan calibrate`): overrides the
+    /// factory accelerometer values and seeds the gyro bias; stored in the
+    /// recording's header.
+    pub calibration: Option<PathBuf>,
+}
+
+/// Reads a calibration file written by `chahan calibrate`.
+pub fn read_calibration(path: &Path) -> Result<wiimote::calibration::UserCalibration> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the calibration file {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{} is not a chahan calibration file", path.display()))
 }
 
 /// What the input thread sends.
@@ -74,11 +84,16 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
         None => Scene::default(),
     };
     // a scripted emulator runs on its own clock, as fast as it can
+    let user = match &opts.calibration {
+        Some(p) => Some(read_calibration(p)?),
+        None => None,
+    };
     let pacing = if opts.input.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
-    let (open, source, script) = record::open(&opts.input, pacing)?;
+    let (open, source, script) = record::open(&opts.input, pacing, user.clone())?;
     let seconds = opts.input.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
-    let header =
+    let mut header =
         header_for(open.remote.info(), open.product_id, source, opts.input.seed, script.map(|s| s.about.to_string()));
+    header.user_calibration = user.clone();
     let writer = match &opts.record {
         Some(p) => Some(Writer::create(p, &header).with_context(|| format!("cannot write {}", p.display()))?),
         None => None,
@@ -86,8 +101,10 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     let (tx, rx) = bounded::<Input>(1024);
     let input_stop = stop.clone();
     let input = thread::spawn(move || input_loop(open.remote, writer, seconds, &input_stop, &tx));
+    let fusion = scene.fusion.clone();
     let sim = Simulator::new(scene, opts.input.seed)?;
-    let mut summary = simulate(Pipeline::new(sim, FusionParams::default(), None), &rx, opts.trace.as_deref())?;
+    let bias = user.as_ref().and_then(|u| u.gyro_bias);
+    let mut summary = simulate(Pipeline::new(sim, fusion, bias), &rx, opts.trace.as_deref())?;
     stop.store(true, Ordering::Relaxed);
     let written = input.join().map_err(|_| anyhow::anyhow!("the input thread failed"))?;
     written.context("cannot write the recording")?;

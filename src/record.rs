@@ -78,12 +78,14 @@ pub struct RecordOptions {
 pub fn open(
     opts: &RecordOptions,
     pacing: Pacing,
+    user: Option<wiimote::calibration::UserCalibration>,
 ) -> Result<(OpenRemote, &'static str, Option<&'static scripts::Script>)> {
+    let driver = wiimote::Config { user_calibration: user, ..wiimote::Config::default() };
     if !opts.emulate {
         if opts.script.is_some() {
             bail!("--script needs --emulate");
         }
-        return Ok((remote::open_device(opts.device.as_deref(), wiimote::Config::default())?, "wiimote", None));
+        return Ok((remote::open_device(opts.device.as_deref(), driver)?, "wiimote", None));
     }
     let script = match opts.script.as_deref() {
         Some(name) => Some(
@@ -94,8 +96,8 @@ pub fn open(
     };
     let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::default() };
     let open = match script {
-        Some(s) => remote::open_emulator(config, s.motion(), pacing, wiimote::Config::default())?,
-        None => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, wiimote::Config::default())?,
+        Some(s) => remote::open_emulator(config, s.motion(), pacing, driver)?,
+        None => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, driver)?,
     };
     Ok((open, "emulator", script))
 }
@@ -105,7 +107,7 @@ pub fn open(
 pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u64> {
     check_writable(path)?;
     let pacing = if opts.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
-    let (mut open, source, script) = open(opts, pacing)?;
+    let (mut open, source, script) = open(opts, pacing, None)?;
     let seconds = opts.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
     let notes = script.map(|s| format!("script {}: {}", s.name, s.about));
     let header = header_for(open.remote.info(), open.product_id, source, opts.seed, notes);

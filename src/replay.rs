@@ -8,7 +8,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::fusion::FusionParams;
 use crate::recording::{self, Recording};
 use crate::runtime::{Pipeline, Summary, TraceRow};
 use crate::sim::{Scene, Simulator};
@@ -94,9 +93,10 @@ fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Resul
     let rec = rec.clone();
     let mut scene = scene_for(&rec, opts.scene.as_deref(), path)?;
     scene.texture_sliding = false; // only the viewer draws it
+    let fusion = scene.fusion.clone();
     let sim = Simulator::new(scene, opts.seed.unwrap_or(rec.header.seed))?;
     let bias = rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias);
-    let mut pipeline = Pipeline::new(sim, FusionParams::default(), bias);
+    let mut pipeline = Pipeline::new(sim, fusion, bias);
     let (samples, counters) = recording::decode_samples(&rec);
     let mut trace = match &opts.trace {
         Some(p) => Some(std::io::BufWriter::new(

@@ -182,3 +182,30 @@ fn decode_prints_every_data_report() {
         assert!(rows[0].get(key).is_some(), "{key}");
     }
 }
+
+#[test]
+fn a_play_with_a_calibration_file_stores_it_and_replays_identically() {
+    let (cal, rec, live, again) =
+        (temp("cal.json"), temp("cal-play.jsonl"), temp("cal-live.trace.jsonl"), temp("cal-again.trace.jsonl"));
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    assert!(chahan(&["calibrate", "--emulate", "--out", &s(&cal)]).status.success());
+    let o = chahan(&[
+        "play",
+        "--emulate",
+        "--script",
+        "tosses",
+        "--headless",
+        "--calibration",
+        &s(&cal),
+        "--record",
+        &s(&rec),
+        "--trace",
+        &s(&live),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let header = chahan::recording::read(&rec).unwrap().header;
+    let stored = header.user_calibration.expect("the calibration is in the header");
+    assert!(stored.gyro_bias.is_some() && stored.accel().is_some());
+    assert!(chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]).status.success());
+    assert_eq!(std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
+}

@@ -184,9 +184,44 @@ pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
     (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
 }
 
-/// First-order low-pass coefficient for a step.
+/// First-order low-pass coefficient for a step: `1 − e^{−dt/τ}`. The last
+/// few (dt, τ) pairs are remembered: samples come at a steady rate, so the
+/// exponential is rarely recomputed.
 fn alpha(dt: f64, tau: f64) -> f64 {
-    if tau <= 0.0 { 1.0 } else { 1.0 - (-dt / tau).exp() }
+    if tau <= 0.0 {
+        return 1.0;
+    }
+    thread_local! {
+        static CACHE: std::cell::Cell<[(f64, f64, f64); 4]> = const { std::cell::Cell::new([(f64::NAN, f64::NAN, 0.0); 4]) };
+    }
+    CACHE.with(|c| {
+        let mut entries = c.get();
+        if let Some(e) = entries.iter().find(|e| e.0 == dt && e.1 == tau) {
+            return e.2;
+        }
+        let value = 1.0 - (-dt / tau).exp();
+        entries.rotate_right(1);
+        entries[0] = (dt, tau, value);
+        c.set(entries);
+        value
+    })
+}
+
+/// `R_x(pitch)·R_y(roll)` for the up vector `up = R⁻¹ ẑ` (unit), from
+/// half-angle square roots instead of trigonometry.
+fn pitch_roll_rotation(up: Vector3<f64>) -> UnitQuaternion<f64> {
+    let sp = up.y.clamp(-1.0, 1.0);
+    let cp = (1.0 - sp * sp).max(0.0).sqrt();
+    let half = |s: f64, c: f64| {
+        // (sin θ/2, cos θ/2) from (sin θ, cos θ), θ in (−π, π]
+        let (hs, hc) = (((1.0 - c) / 2.0).max(0.0).sqrt(), ((1.0 + c) / 2.0).max(0.0).sqrt());
+        (if s < 0.0 { -hs } else { hs }, hc)
+    };
+    let (sr, cr) = if cp > 1e-12 { (-up.x / cp, up.z / cp) } else { (0.0, 1.0) };
+    let (hp_s, hp_c) = half(sp, cp);
+    let (hr_s, hr_c) = half(sr, cr);
+    // q_x(p)·q_y(r) = (cp·cr, sp·cr, cp·sr, sp·sr) in half angles (w, x, y, z)
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(hp_c * hr_c, hp_s * hr_c, hp_c * hr_s, hp_s * hr_s))
 }
 
 /// Rest detection from both sensors (short means and deviations).
@@ -447,7 +482,7 @@ impl Fusion {
 
     fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
         let tau = self.params.translation_time_constant;
-        let keep = if tau > 0.0 { (-dt / tau).exp() } else { 0.0 };
+        let keep = 1.0 - alpha(dt, tau);
         // A clipped reading still points the right way and is a lower bound
         // on the magnitude: far closer to the truth than no acceleration.
         let acc = match accel {
@@ -470,7 +505,7 @@ impl Fusion {
             pitch,
             roll,
             pose: PanPose {
-                rotation: pitch_roll(pitch, roll),
+                rotation: pitch_roll_rotation(up),
                 position: self.position,
                 velocity: self.velocity,
                 acceleration: self.acceleration,
@@ -507,6 +542,15 @@ mod tests {
         // tilting the remote's +y end up (positive pitch) shows +y in "up"
         let up = pitch_roll(0.2, 0.0).inverse_transform_vector(&Vector3::z());
         assert!(up.y > 0.0);
+    }
+
+    #[test]
+    fn the_rotation_from_up_matches_pitch_then_roll() {
+        for (p, r) in [(0.3, 0.0), (0.0, -0.4), (0.5, 0.7), (-1.2, 2.5), (0.0, 3.1)] {
+            let q = pitch_roll(p, r);
+            let up = q.inverse_transform_vector(&Vector3::z());
+            assert!(pitch_roll_rotation(up).angle_to(&q) < 1e-9, "({p}, {r})");
+        }
     }
 
     #[test]

@@ -258,7 +258,8 @@ struct Replayed {
 fn replay(rec: &Recording, n: usize, dt: f64) -> Result<Replayed> {
     let scene = Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() };
     let total = scene.rice_volume;
-    let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
+    let fusion = scene.fusion.clone();
+    let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, fusion, None);
     pipeline.set_profiling();
     let (samples, _) = recording::decode_samples(rec);
     let every = ((1.0 / 120.0) / dt).round().max(1.0) as u64;

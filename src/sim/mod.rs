@@ -88,6 +88,8 @@ pub struct Scene {
     pub texture_sliding: bool,
     /// The model parameters.
     pub params: Params,
+    /// The fusion's parameters (filter, time constants, translation leak).
+    pub fusion: crate::fusion::FusionParams,
 }
 
 impl Default for Scene {
@@ -101,6 +103,7 @@ impl Default for Scene {
             regions: Regions::default(),
             texture_sliding: true,
             params: Params::default(),
+            fusion: crate::fusion::FusionParams::default(),
         }
     }
 }
