@@ -29,7 +29,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 use wiimote::Sample;
 
-use crate::sim::pan::{GRAVITY, PanPose, pitch_roll};
+use crate::sim::pan::{GRAVITY, PanPose};
 
 /// The filter to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -517,6 +517,7 @@ impl Fusion {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::pan::pitch_roll;
 
     fn sample(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Sample {
         Sample {
