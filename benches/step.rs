@@ -1,24 +1,9 @@
 //! Cost of one simulation step, whole and per stage (`cargo bench`; not part
 //! of CI). Each iteration steps a copy of the same prepared state.
 
-use chahan::sim::pan::{GRAVITY, PanPose};
+use chahan::report::bench_toss as toss;
 use chahan::sim::{Scene, Simulator};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use nalgebra::Vector3;
-
-fn toss(t: f64) -> PanPose {
-    let mut p = PanPose::default();
-    let (a, v) = if (0.0..0.1).contains(&t) {
-        (2.0 * GRAVITY, 2.0 * GRAVITY * t)
-    } else if (0.1..0.1667).contains(&t) {
-        (-3.0 * GRAVITY, 2.0 * GRAVITY * 0.1 - 3.0 * GRAVITY * (t - 0.1))
-    } else {
-        (0.0, 0.0)
-    };
-    p.acceleration = Vector3::new(0.0, 0.0, a);
-    p.velocity = Vector3::new(0.0, 0.0, v);
-    p
-}
 
 /// A simulator with `n²` heightfield cells and `(n+2)³` field cells, stepped
 /// `seconds` into a toss (0.25 s: all the rice in the air).

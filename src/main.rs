@@ -1,5 +1,5 @@
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
@@ -136,19 +136,6 @@ fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
     Ok(flag)
 }
 
-/// Makes sure `path` can be written before any measuring starts.
-fn check_writable(path: &Path) -> Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create the folder {}", dir.display()))?;
-    }
-    std::fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(path)
-        .map(|_| ())
-        .with_context(|| format!("cannot write {}", path.display()))
-}
-
 fn run_calibrate(device: Option<&str>, emulate: bool, out: Option<PathBuf>) -> Result<()> {
     let mut open = if emulate {
         remote::open_emulator(
@@ -161,7 +148,7 @@ fn run_calibrate(device: Option<&str>, emulate: bool, out: Option<PathBuf>) -> R
         remote::open_device(device, wiimote::Config::default())?
     };
     let path = out.unwrap_or_else(|| PathBuf::from("calibration").join(format!("{}.json", open.label)));
-    check_writable(&path)?;
+    chahan::record::check_writable(&path)?;
     let cal = calibrate::run(&mut open.remote, &open.label, &calibrate::Settings::default(), &mut |m| println!("{m}"))?;
     let text = serde_json::to_string_pretty(&cal)?;
     std::fs::write(&path, text + "\n").with_context(|| format!("cannot write {}", path.display()))?;

@@ -449,6 +449,19 @@ fn flight(name: &str, r: &Replayed) -> Option<Ballistic> {
     })
 }
 
+/// The benchmarks' toss: up at 2 g for 0.1 s, braked at 3 g; from about
+/// 0.2 s all the rice is in the air.
+pub fn bench_toss(t: f64) -> PanPose {
+    let (a, v) = if (0.0..0.1).contains(&t) {
+        (2.0 * GRAVITY, 2.0 * GRAVITY * t)
+    } else if (0.1..0.1667).contains(&t) {
+        (-3.0 * GRAVITY, 2.0 * GRAVITY * 0.1 - 3.0 * GRAVITY * (t - 0.1))
+    } else {
+        (0.0, 0.0)
+    };
+    PanPose { acceleration: Vector3::new(0.0, 0.0, a), velocity: Vector3::new(0.0, 0.0, v), ..PanPose::default() }
+}
+
 /// Table 4.2: per step, the upper rice as `V/0.6 cm³` free particles with a
 /// pan contact test each, against the probability field holding it.
 pub fn upper_cost(servings: u32, steps: usize) -> Result<UpperCost> {
@@ -456,25 +469,14 @@ pub fn upper_cost(servings: u32, steps: usize) -> Result<UpperCost> {
     let scene = Scene { rice_volume: volume, texture_sliding: false, ..Scene::default() };
     let mut sim = Simulator::new(scene, 1)?;
     let dt = sim.scene().dt;
-    // the toss of the benches: all rice in the air at 0.25 s
-    let toss = |t: f64| {
-        let (a, v) = if (0.0..0.1).contains(&t) {
-            (2.0 * GRAVITY, 2.0 * GRAVITY * t)
-        } else if (0.1..0.1667).contains(&t) {
-            (-3.0 * GRAVITY, 2.0 * GRAVITY * 0.1 - 3.0 * GRAVITY * (t - 0.1))
-        } else {
-            (0.0, 0.0)
-        };
-        PanPose { acceleration: Vector3::new(0.0, 0.0, a), velocity: Vector3::new(0.0, 0.0, v), ..PanPose::default() }
-    };
     for k in 0..(0.25 / dt) as usize {
-        sim.step(&toss(k as f64 * dt));
+        sim.step(&bench_toss(k as f64 * dt));
     }
     sim.set_profiling(true);
     let mut field = Vec::with_capacity(steps);
     for _ in 0..steps {
         let mut s = sim.clone();
-        s.step(&toss(0.25));
+        s.step(&bench_toss(0.25));
         field.push(s.stage_times().map_or(0.0, |t| t.field));
     }
     let count = (volume / 0.6e-6).round() as usize;
