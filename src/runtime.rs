@@ -190,8 +190,8 @@ impl Pipeline {
         TraceRow {
             t: self.sim.time(),
             up: v(pose.up),
-            pitch: pose.pitch,
-            roll: pose.roll,
+            pitch: pose.pitch(),
+            roll: pose.roll(),
             pos: v(pose.pose.position),
             acc: v(pose.pose.acceleration),
             inner: totals.inner,

@@ -169,12 +169,21 @@ pub struct FusedPose {
     pub t: f64,
     /// World up in the remote's frame (unit).
     pub up: Vector3<f64>,
-    /// Pitch (rad): rotation about the remote's x.
-    pub pitch: f64,
-    /// Roll (rad): rotation about y, after pitch.
-    pub roll: f64,
     /// The pan's pose for the simulator.
     pub pose: PanPose,
+}
+
+impl FusedPose {
+    /// Pitch (rad): rotation about the remote's x (computed on request:
+    /// only the trace needs it).
+    pub fn pitch(&self) -> f64 {
+        pitch_roll_of(self.up).0
+    }
+
+    /// Roll (rad): rotation about y, after pitch.
+    pub fn roll(&self) -> f64 {
+        pitch_roll_of(self.up).1
+    }
 }
 
 /// Pitch and roll of an up vector given in the remote's frame, with
@@ -184,27 +193,11 @@ pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
     (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
 }
 
-/// First-order low-pass coefficient for a step: `1 − e^{−dt/τ}`. The last
-/// few (dt, τ) pairs are remembered: samples come at a steady rate, so the
-/// exponential is rarely recomputed.
+/// First-order low-pass coefficient for a step: `1 − e^{−dt/τ}` (exact,
+/// stable for any step). A cache keyed by (dt, τ) was measured slower than
+/// the exponential itself.
 fn alpha(dt: f64, tau: f64) -> f64 {
-    if tau <= 0.0 {
-        return 1.0;
-    }
-    thread_local! {
-        static CACHE: std::cell::Cell<[(f64, f64, f64); 4]> = const { std::cell::Cell::new([(f64::NAN, f64::NAN, 0.0); 4]) };
-    }
-    CACHE.with(|c| {
-        let mut entries = c.get();
-        if let Some(e) = entries.iter().find(|e| e.0 == dt && e.1 == tau) {
-            return e.2;
-        }
-        let value = 1.0 - (-dt / tau).exp();
-        entries.rotate_right(1);
-        entries[0] = (dt, tau, value);
-        c.set(entries);
-        value
-    })
+    if tau <= 0.0 { 1.0 } else { 1.0 - (-dt / tau).exp() }
 }
 
 /// `R_x(pitch)·R_y(roll)` for the up vector `up = R⁻¹ ẑ` (unit), from
@@ -222,6 +215,30 @@ fn pitch_roll_rotation(up: Vector3<f64>) -> UnitQuaternion<f64> {
     let (hr_s, hr_c) = half(sr, cr);
     // q_x(p)·q_y(r) = (cp·cr, sp·cr, cp·sr, sp·sr) in half angles (w, x, y, z)
     UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(hp_c * hr_c, hp_s * hr_c, hp_c * hr_s, hp_s * hr_s))
+}
+
+/// The decay factors of the fixed time constants for the current step,
+/// recomputed only when the step changes (samples come at a steady rate).
+#[derive(Debug, Clone, Copy)]
+struct Factors {
+    dt: f64,
+    /// Rest detector's 0.5 s means.
+    rest: f64,
+    /// Translation leak (`e^{−dt/τ}`).
+    keep: f64,
+    /// The cheap filter's correction fraction (`1 − e^{−k·dt}`).
+    cheap: f64,
+}
+
+impl Factors {
+    fn for_step(dt: f64, p: &FusionParams) -> Self {
+        Self {
+            dt,
+            rest: alpha(dt, 0.5),
+            keep: 1.0 - alpha(dt, p.translation_time_constant),
+            cheap: 1.0 - (-p.cheap_gain * dt).exp(),
+        }
+    }
 }
 
 /// Rest detection from both sensors (short means and deviations).
@@ -285,6 +302,7 @@ pub struct Fusion {
     last: Option<FusedPose>,
     rejected: u64,
     reference: Option<Reference>,
+    factors: Factors,
 }
 
 impl std::fmt::Debug for Reference {
@@ -314,6 +332,7 @@ impl Fusion {
             last: None,
             rejected: 0,
             reference: None,
+            factors: Factors { dt: f64::NAN, rest: 0.0, keep: 0.0, cheap: 0.0 },
         }
     }
 
@@ -382,11 +401,20 @@ impl Fusion {
         }
     }
 
+    /// The fixed-τ factors for this step.
+    fn factors(&mut self, dt: f64) -> Factors {
+        if self.factors.dt != dt {
+            self.factors = Factors::for_step(dt, &self.params);
+        }
+        self.factors
+    }
+
     /// Learns the gyro bias while the remote rests.
     fn learn_bias(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
         let (Some(w), Some(a)) = (gyro, accel) else { return };
         let known = self.bias_known.then_some(self.bias);
-        if self.rest.update(t, dt, w, a, known, &self.params) {
+        let k = self.factors(dt).rest;
+        if self.rest.update(t, k, w, a, known, &self.params) {
             let k = if self.bias_known { alpha(dt, self.params.bias_time_constant) } else { 1.0 };
             self.bias += (self.rest.gyro_mean - self.bias) * k;
             if !self.bias_known {
@@ -427,6 +455,7 @@ impl Fusion {
     /// on unclipped samples within 0.1 g of 1 g, first-order quaternion
     /// updates without trigonometry.
     fn update_cheap(&mut self, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        let fraction = self.factors(dt).cheap;
         let p = &self.params;
         let mut w = gyro.unwrap_or_else(Vector3::zeros) - self.bias;
         let first = self.filtered.is_none();
@@ -451,7 +480,6 @@ impl Fusion {
                 // rotate toward the measurement by the fraction 1 − e^{−k·dt} of
                 // the error angle: exact for the linear feedback, stable for any
                 // gain and step (adding `k·err` to the rate diverges at k·dt > 2)
-                let fraction = 1.0 - (-p.cheap_gain * dt).exp();
                 let angle = err.norm().min(1.0).asin();
                 if angle > 0.0 && dt > 0.0 {
                     w += err.normalize() * (angle * fraction / dt);
@@ -482,7 +510,7 @@ impl Fusion {
 
     fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
         let tau = self.params.translation_time_constant;
-        let keep = 1.0 - alpha(dt, tau);
+        let keep = self.factors(dt).keep;
         // A clipped reading still points the right way and is a lower bound
         // on the magnitude: far closer to the truth than no acceleration.
         let acc = match accel {
@@ -498,12 +526,9 @@ impl Fusion {
     fn pose(&self, t: f64) -> FusedPose {
         let q = self.orientation();
         let up = q.inverse_transform_vector(&Vector3::z());
-        let (pitch, roll) = pitch_roll_of(up);
         FusedPose {
             t,
             up,
-            pitch,
-            roll,
             pose: PanPose {
                 rotation: pitch_roll_rotation(up),
                 position: self.position,
@@ -588,7 +613,7 @@ mod tests {
         assert_eq!(f.rejected(), 2);
         let next = f.update(&sample(0.02, [0.0, 0.5, 0.866], Some([0.0; 3]))).unwrap();
         assert!(next.up.iter().all(|v| v.is_finite()));
-        assert!((next.pitch - 30f64.to_radians()).abs() < 1e-3);
+        assert!((next.pitch() - 30f64.to_radians()).abs() < 1e-3);
     }
 
     #[test]
@@ -599,7 +624,7 @@ mod tests {
         for k in 0..3000 {
             out = f.update(&sample(k as f64 * 0.01, [-s, 0.0, c], None));
         }
-        assert!((out.unwrap().roll - 20f64.to_radians()).abs() < 0.01);
+        assert!((out.unwrap().roll() - 20f64.to_radians()).abs() < 0.01);
     }
 
     #[test]
