@@ -106,7 +106,7 @@ fn run(cli: Cli) -> Result<()> {
                 report.peer_runs = chahan::report::read_peer(&p)?;
             }
             chahan::report::output::write(&report, &out)?;
-            println!("wrote {}/report.md, report.json, work_precision.svg, cost_per_cells.svg", out.display());
+            println!("wrote {}/report.md, report.json and the plots (SVG and PNG)", out.display());
             Ok(())
         }
         Some(Command::Decode { file }) => {

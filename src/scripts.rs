@@ -92,8 +92,8 @@ fn shake(t: f64) -> Vector3<f64> {
 
 fn spin(t: f64) -> UnitQuaternion<f64> {
     // 1000 °/s about the remote's z for two seconds, tilted 10°: the fast gyro range
-    let yaw = 1000f64.to_radians() * (t - 2.0).clamp(0.0, 2.0);
-    pitch_roll(10f64.to_radians() * ramp(t, 1.5, 2.0), 0.0) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+    let yaw = 1000f64.to_radians() * (t - 2.5).clamp(0.0, 2.0);
+    pitch_roll(10f64.to_radians() * ramp(t, 2.0, 2.5), 0.0) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
 }
 
 /// Every script.
@@ -135,7 +135,7 @@ pub const SCRIPTS: [Script; 6] = [
     },
     Script {
         name: "spin",
-        seconds: 6.0,
+        seconds: 7.0,
         about: "a fast spin, 1000 °/s about the handle's axis for 2 s: the MotionPlus fast range",
         orientation: spin,
         position: still,

@@ -17,7 +17,14 @@ fn the_quick_report_writes_markdown_json_and_plots() {
     let out = std::env::temp_dir().join(format!("chahan-report-{}", std::process::id()));
     let o = Command::new(env!("CARGO_BIN_EXE_chahan")).args(["report", "--quick", "--out"]).arg(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["report.md", "report.json", "work_precision.svg", "cost_per_cells.svg"] {
+    for f in [
+        "report.md",
+        "report.json",
+        "work_precision.svg",
+        "cost_per_cells.svg",
+        "work_precision.png",
+        "cost_per_cells.png",
+    ] {
         assert!(std::fs::metadata(out.join(f)).unwrap().len() > 200, "{f}");
     }
     let j: serde_json::Value =
@@ -45,7 +52,12 @@ fn the_quick_report_writes_markdown_json_and_plots() {
         assert!(j["fusion_runs"].as_array().unwrap().iter().all(|r| r.get(key).is_some()), "fusion_runs.{key}");
     }
     assert!(j["peer_runs"].is_array());
+    let scripted = j["script_fusion_runs"].as_array().unwrap();
+    assert_eq!(scripted.len(), 6, "every script");
+    assert!(scripted.iter().all(|r| r["rmse_deg"].as_f64().unwrap() < 1.5), "{scripted:?}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("table 4.1") && md.contains("table 4.2") && md.contains("E5200"));
+    let png = std::fs::read(out.join("work_precision.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     std::fs::remove_dir_all(out).ok();
 }

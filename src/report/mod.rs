@@ -114,6 +114,54 @@ pub struct FusionRun {
     pub trials: usize,
 }
 
+/// One filter on one scripted motion, scored against the script's own truth.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScriptFusionRun {
+    /// Filter name.
+    pub filter: String,
+    /// Script name.
+    pub script: String,
+    /// Inclination RMSE after the resting start (degrees).
+    pub rmse_deg: f64,
+    /// Largest inclination error (degrees).
+    pub max_deg: f64,
+}
+
+/// Every filter on every scripted motion: the emulated remote (noise, bias,
+/// quantisation, clipping) and the driver feed the fusion live; the truth
+/// is the script's orientation at each sample's time.
+pub fn script_fusion_runs(filters: &[Filter]) -> Result<Vec<ScriptFusionRun>> {
+    use wiimote::emulator::{Emulator, EmulatorConfig};
+    let mut out = Vec::new();
+    for &filter in filters {
+        for script in crate::scripts::SCRIPTS.iter() {
+            let emu = Emulator::new(EmulatorConfig::default(), script.motion());
+            let mut w = wiimote::Wiimote::connect(emu, wiimote::Config::default())?;
+            let mut fusion = crate::fusion::Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
+            let (mut e2, mut n, mut max) = (0.0, 0usize, 0.0f64);
+            while w.now() < script.seconds {
+                let Some(wiimote::Event::Sample(s)) = w.poll(std::time::Duration::from_millis(50))? else { continue };
+                let Some(pose) = fusion.update(&s) else { continue };
+                if s.t < 2.5 {
+                    continue; // the resting start, where the bias is learnt
+                }
+                let truth = script.orientation_at(s.t).inverse_transform_vector(&Vector3::z());
+                let e = pose.up.angle(&truth).to_degrees();
+                e2 += e * e;
+                n += 1;
+                max = max.max(e);
+            }
+            out.push(ScriptFusionRun {
+                filter: format!("{filter:?}").to_lowercase(),
+                script: script.name.into(),
+                rmse_deg: (e2 / n.max(1) as f64).sqrt(),
+                max_deg: max,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// A rigid-body engine measured the same way (see the peer crate).
 #[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct PeerRun {
@@ -176,8 +224,10 @@ pub struct Report {
     pub quick: bool,
     /// Grid and step runs.
     pub grid_runs: Vec<GridRun>,
-    /// Fusion settings.
+    /// Fusion settings on the bundled BROAD trials.
     pub fusion_runs: Vec<FusionRun>,
+    /// Fusion settings on the scripted motions.
+    pub script_fusion_runs: Vec<ScriptFusionRun>,
     /// Rigid-body peer (empty when the peer crate was not run).
     pub peer_runs: Vec<PeerRun>,
     /// Table 4.2.
@@ -603,6 +653,7 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     }
     progress("fusion on the BROAD trials");
     let fusion = fusion_runs(&plan.filters, &mut || progress(""))?;
+    let scripted = script_fusion_runs(&plan.filters)?;
     progress("table 4.2");
     let upper = vec![upper_cost(2, plan.upper_steps)?, upper_cost(4, plan.upper_steps)?];
     progress("");
@@ -612,6 +663,7 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
         quick,
         grid_runs: grid,
         fusion_runs: fusion,
+        script_fusion_runs: scripted,
         peer_runs: Vec::new(),
         upper_cost: upper,
         ballistic,

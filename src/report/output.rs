@@ -15,9 +15,33 @@ pub fn write(report: &Report, dir: &Path) -> Result<()> {
     std::fs::write(dir.join("report.json"), json + "\n").with_context(|| format!("cannot write {}", dir.display()))?;
     std::fs::write(dir.join("report.md"), markdown(report))
         .with_context(|| format!("cannot write {}", dir.display()))?;
-    work_precision(report, &dir.join("work_precision.svg"))?;
-    cost_per_cells(report, &dir.join("cost_per_cells.svg"))?;
+    for (name, draw) in
+        [("work_precision", work_precision as fn(&Report, &Path) -> Result<()>), ("cost_per_cells", cost_per_cells)]
+    {
+        let svg = dir.join(format!("{name}.svg"));
+        draw(report, &svg)?;
+        to_png(&svg, &dir.join(format!("{name}.png")))?;
+    }
     Ok(())
+}
+
+/// The font the PNG plots' text is drawn with (bundled: see assets/fonts).
+const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Rasterises an SVG plot to PNG (resvg, with the bundled font).
+pub fn to_png(svg: &Path, png: &Path) -> Result<()> {
+    use resvg::{tiny_skia, usvg};
+    let text = std::fs::read_to_string(svg).with_context(|| format!("cannot read {}", svg.display()))?;
+    let mut opt = usvg::Options::default();
+    opt.fontdb_mut().load_font_data(FONT.to_vec());
+    opt.fontdb_mut().set_sans_serif_family("DejaVu Sans");
+    opt.font_family = "DejaVu Sans".into();
+    let tree = usvg::Tree::from_str(&text, &opt).map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).context("empty plot")?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.save_png(png).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", png.display()))
 }
 
 fn thesis_fps(cells: usize) -> Option<f64> {
@@ -124,8 +148,17 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\nOfficial VQF 2.1.2 on all twelve BROAD trials re-encoded as remote recordings (measured outside this program): mean 1.88°, median 0.66°, worst 15.6°."
+        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = 0.1), fed the gyro minus a zero-rate from the first 0.4 s, through the same decoding and scoring. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): chahan mean 0.78°, worst 1.81°; cheap 1.92°, 8.33°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°."
     );
+    let _ = writeln!(
+        s,
+        "\nOn the scripted motions (the emulated remote with noise, bias, quantisation and clipping; truth: the script's own orientation; after the 2 s rest):\n"
+    );
+    let _ = writeln!(s, "| filter | script | RMSE (°) | max (°) |");
+    let _ = writeln!(s, "|---|---|---|---|");
+    for f in &r.script_fusion_runs {
+        let _ = writeln!(s, "| {} | {} | {:.2} | {:.2} |", f.filter, f.script, f.rmse_deg, f.max_deg);
+    }
     let _ = writeln!(s, "\n## Rigid-body peer\n");
     if r.peer_runs.is_empty() {
         let _ = writeln!(
