@@ -59,28 +59,37 @@ mod peer {
         Pose::from_parts(v(p.x, p.y, p.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
     }
 
-    fn run(script: &chahan::scripts::Script, grains: usize, hz: f64) -> PeerRun {
+    /// The thesis's pan as a triangle mesh (a 64-gon bottom and its wall).
+    fn pan_mesh() -> Result<ColliderBuilder> {
+        let n = 64u32;
+        let mut vertices = vec![v(0.0, 0.0, 0.0)];
+        for k in 0..n {
+            let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+            vertices.push(v(PAN_RADIUS * a.cos(), PAN_RADIUS * a.sin(), 0.0));
+        }
+        for k in 0..n {
+            let a = std::f64::consts::TAU * f64::from(k) / f64::from(n);
+            vertices.push(v(PAN_RADIUS * a.cos(), PAN_RADIUS * a.sin(), WALL_HEIGHT));
+        }
+        let mut indices = Vec::new();
+        for k in 0..n {
+            let (b0, b1) = (1 + k, 1 + (k + 1) % n);
+            let (t0, t1) = (1 + n + k, 1 + n + (k + 1) % n);
+            indices.push([0, b0, b1]);
+            indices.push([b0, t0, t1]);
+            indices.push([b0, t1, b1]);
+        }
+        ColliderBuilder::trimesh(vertices, indices).map_err(|e| anyhow::anyhow!("pan mesh: {e:?}"))
+    }
+
+    fn run(script: &chahan::scripts::Script, grains: usize, hz: f64) -> Result<PeerRun> {
         let dt = 1.0 / hz;
         let mut world = PhysicsWorld::new();
         world.gravity = v(0.0, 0.0, -9.80665);
         world.integration_parameters.dt = dt;
         let pan = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(pan_pose(script, 0.0)));
-        // the bottom: a thin disc (rapier's cylinders stand on y: turned onto z)
-        let bottom = ColliderBuilder::cylinder(0.005, PAN_RADIUS).translation(v(0.0, 0.0, -0.005)).rotation(v(
-            std::f64::consts::FRAC_PI_2,
-            0.0,
-            0.0,
-        ));
-        world.insert_collider(bottom, Some(pan));
-        // the side: 64 boxes around the rim
-        for k in 0..64 {
-            let a = std::f64::consts::TAU * k as f64 / 64.0;
-            let wall =
-                ColliderBuilder::cuboid(0.004, PAN_RADIUS * std::f64::consts::PI / 64.0 + 0.002, WALL_HEIGHT / 2.0)
-                    .translation(v((PAN_RADIUS + 0.004) * a.cos(), (PAN_RADIUS + 0.004) * a.sin(), WALL_HEIGHT / 2.0))
-                    .rotation(v(0.0, 0.0, a));
-            world.insert_collider(wall, Some(pan));
-        }
+        // the pan as one triangle mesh: a bottom fan and the side wall
+        world.insert_collider(pan_mesh()?, Some(pan));
         let r = (3.0 * GRAIN_VOLUME / (4.0 * std::f64::consts::PI)).cbrt();
         let step = 2.05 * r;
         let mut placed = Vec::new();
@@ -121,14 +130,14 @@ mod peer {
                 }
             }
         }
-        PeerRun {
-            engine: "rapier3d-f64 0.36 (CCD)".into(),
+        Ok(PeerRun {
+            engine: "rapier3d-f64 0.36 (CCD, pan as a triangle mesh)".into(),
             grains: placed.len(),
             dt_s: dt,
             cpu_s_per_sim_s: cpu / script.seconds,
             tunnelled: tunnelled.iter().filter(|t| **t).count(),
             script: script.name.into(),
-        }
+        })
     }
 
     pub fn main() -> Result<()> {
@@ -137,7 +146,7 @@ mod peer {
         let mut runs = Vec::new();
         for &g in &args.grains {
             for &hz in &args.hz {
-                let r = run(script, g, hz);
+                let r = run(script, g, hz)?;
                 eprintln!(
                     "{} grains at 1/{hz} s: {:.3} CPU s per simulated s, {} tunnelled",
                     r.grains, r.cpu_s_per_sim_s, r.tunnelled
