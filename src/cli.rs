@@ -2,7 +2,18 @@
 
 use std::path::PathBuf;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+
+/// Which remote: a real one (by path, or the first found) or the emulated one.
+#[derive(Debug, Clone, Args)]
+pub struct RemoteArgs {
+    /// The remote's HID path (default: the first one found).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Use the emulated remote instead.
+    #[arg(long, conflicts_with = "device")]
+    pub emulate: bool,
+}
 
 /// A Wii Remote with MotionPlus as the handle of a virtual frying pan, with
 /// the fried rice simulated in real time.
@@ -22,24 +33,18 @@ pub enum Command {
     /// Read the factory calibration, measure the gyro bias (hold still) and a
     /// six-face accelerometer calibration, and write a calibration file.
     Calibrate {
-        /// The remote's HID path (default: the first one found).
-        #[arg(long)]
-        device: Option<String>,
-        /// Use the emulated remote, turned through the faces by an emulated user.
-        #[arg(long, conflicts_with = "device")]
-        emulate: bool,
+        /// The remote (with --emulate, an emulated user turns it through the faces).
+        #[command(flatten)]
+        remote: RemoteArgs,
         /// Where to write the calibration (default: calibration/<device>.json).
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Play live: remote → fusion → simulator (→ viewer).
     Play {
-        /// The remote's HID path (default: the first one found).
-        #[arg(long)]
-        device: Option<String>,
-        /// Use the emulated remote.
-        #[arg(long, conflicts_with = "device")]
-        emulate: bool,
+        /// The remote.
+        #[command(flatten)]
+        remote: RemoteArgs,
         /// With --emulate: play a scripted motion (slide, tosses, throw-out, flip, shake, spin).
         #[arg(long, requires = "emulate")]
         script: Option<String>,
@@ -98,12 +103,9 @@ pub enum Command {
     Record {
         /// The recording to write (*.jsonl).
         file: PathBuf,
-        /// The remote's HID path (default: the first one found).
-        #[arg(long)]
-        device: Option<String>,
-        /// Use the emulated remote.
-        #[arg(long, conflicts_with = "device")]
-        emulate: bool,
+        /// The remote.
+        #[command(flatten)]
+        remote: RemoteArgs,
         /// With --emulate: the scripted motion (slide, tosses, throw-out, flip, shake, spin).
         #[arg(long, requires = "emulate")]
         script: Option<String>,

@@ -29,7 +29,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Devices) => devices::run(),
-        Some(Command::Calibrate { device, emulate, out }) => run_calibrate(device.as_deref(), emulate, out),
+        Some(Command::Calibrate { remote: which, out }) => run_calibrate(which.device.as_deref(), which.emulate, out),
         Some(Command::Replay { file, headless: _, speed: _, scene, seed, trace, trace_every, json }) => {
             // The viewer is not built yet: every replay runs headless.
             let summary = replay::replay(&file, &ReplayOptions { scene, seed, trace, trace_every })?;
@@ -41,8 +41,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Play {
-            device,
-            emulate,
+            remote: which,
             script,
             record,
             calibration,
@@ -55,7 +54,8 @@ fn run(cli: Cli) -> Result<()> {
         }) => {
             // The viewer is not built yet: play runs headless.
             let stop = interrupt_flag()?;
-            let input = chahan::record::RecordOptions { device, emulate, script, seconds, seed };
+            let input =
+                chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed };
             let summary =
                 chahan::play::play(&chahan::play::PlayOptions { input, record, scene, trace, calibration }, stop)?;
             if json {
@@ -79,9 +79,10 @@ fn run(cli: Cli) -> Result<()> {
                 None => Ok(()),
             }
         }
-        Some(Command::Record { file, device, emulate, script, seconds, seed }) => {
+        Some(Command::Record { file, remote: which, script, seconds, seed }) => {
             let stop = interrupt_flag()?;
-            let opts = chahan::record::RecordOptions { device, emulate, script, seconds, seed };
+            let opts =
+                chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed };
             let n = chahan::record::record(&file, &opts, &stop)?;
             println!("wrote {} ({n} data reports)", file.display());
             Ok(())
