@@ -207,32 +207,51 @@ fn series_color(i: usize) -> RGBColor {
     [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)][i % 4]
 }
 
-fn work_precision(r: &Report, path: &Path) -> Result<()> {
-    let pts: Vec<_> =
-        r.grid_runs.iter().filter(|g| !g.reference && g.com_rmse_m > 0.0 && g.cpu_s_per_sim_s > 0.0).collect();
-    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    if pts.is_empty() {
-        return Ok(());
-    }
-    let (x0, x1) = bounds(pts.iter().map(|g| g.cpu_s_per_sim_s));
-    let (y0, y1) = bounds(pts.iter().map(|g| g.com_rmse_m));
-    let mut chart = ChartBuilder::on(&root)
-        .caption("error against run time (per recording and grid; points: dt)", ("sans-serif", 20))
+/// A plotting error as an `anyhow` error.
+fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow::anyhow!("plot: {e}")
+}
+
+type LogLog<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
+/// A log-log chart over the points' range, with its mesh and axis names.
+fn log_log<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    points: &[(f64, f64)],
+    axes: (&str, &str),
+) -> Result<LogLog<'a, 'b>> {
+    let (x0, x1) = bounds(points.iter().map(|p| p.0));
+    let (y0, y1) = bounds(points.iter().map(|p| p.1));
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("CPU seconds per simulated second")
-        .y_desc("centre-of-mass RMSE to the reference (m)")
-        .draw()
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        .map_err(plot_err)?;
+    chart.configure_mesh().x_desc(axes.0).y_desc(axes.1).draw().map_err(plot_err)?;
+    Ok(chart)
+}
+
+fn work_precision(r: &Report, path: &Path) -> Result<()> {
+    let runs: Vec<_> =
+        r.grid_runs.iter().filter(|g| !g.reference && g.com_rmse_m > 0.0 && g.cpu_s_per_sim_s > 0.0).collect();
+    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let all: Vec<(f64, f64)> = runs.iter().map(|g| (g.cpu_s_per_sim_s, g.com_rmse_m)).collect();
+    if all.is_empty() {
+        return root.present().map_err(plot_err);
+    }
+    let mut chart = log_log(
+        &root,
+        "error against run time (per recording and grid; points: dt)",
+        &all,
+        ("CPU seconds per simulated second", "centre-of-mass RMSE to the reference (m)"),
+    )?;
     for (i, g) in GRIDS.iter().enumerate() {
-        for rec in unique(pts.iter().map(|p| p.recording.clone())) {
-            let mut line: Vec<(f64, f64)> = pts
+        for rec in unique(runs.iter().map(|p| p.recording.clone())) {
+            let mut line: Vec<(f64, f64)> = runs
                 .iter()
                 .filter(|p| p.heightfield_cells == g * g && p.recording == rec)
                 .map(|p| (p.cpu_s_per_sim_s, p.com_rmse_m))
@@ -244,56 +263,38 @@ fn work_precision(r: &Report, path: &Path) -> Result<()> {
             let c = series_color(i);
             chart
                 .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("plot: {e}"))?
+                .map_err(plot_err)?
                 .label(format!("{g}² cells, {rec}"))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-            chart
-                .draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))
-                .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(plot_err)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    Ok(())
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(plot_err)?;
+    root.present().map_err(plot_err)
 }
 
 fn cost_per_cells(r: &Report, path: &Path) -> Result<()> {
-    let pts: Vec<(f64, f64)> = r
+    let points: Vec<(f64, f64)> = r
         .grid_runs
         .iter()
         .filter(|g| (g.dt_s - 1.0 / 240.0).abs() < 1e-9)
-        .map(|g| (g.field_cells as f64, g.step_median_us))
+        .map(|g| {
+            (g.field_cells as f64, if g.air_step_median_us > 0.0 { g.air_step_median_us } else { g.step_median_us })
+        })
         .collect();
     let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    if pts.is_empty() {
-        return Ok(());
+    root.fill(&WHITE).map_err(plot_err)?;
+    if points.is_empty() {
+        return root.present().map_err(plot_err);
     }
-    let (x0, x1) = bounds(pts.iter().map(|p| p.0));
-    let (y0, y1) = bounds(pts.iter().map(|p| p.1));
-    let mut chart = ChartBuilder::on(&root)
-        .caption("cost of a step against cells (dt = 1/240 s)", ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("field cells")
-        .y_desc("median step (µs)")
-        .draw()
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    chart
-        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, series_color(0).filled())))
-        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-    Ok(())
+    let mut chart = log_log(
+        &root,
+        "cost of a step with the rice in the air against cells (dt = 1/240 s)",
+        &points,
+        ("field cells", "median step with the rice in the air (µs)"),
+    )?;
+    chart.draw_series(points.iter().map(|&p| Circle::new(p, 5, series_color(0).filled()))).map_err(plot_err)?;
+    root.present().map_err(plot_err)
 }
 
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
