@@ -73,9 +73,6 @@ pub struct PlaySummary {
 
 /// Plays until the script ends, Ctrl-C (`stop`), or the remote is lost.
 pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
-    if let Some(p) = &opts.record {
-        check_writable(p)?;
-    }
     if let Some(p) = &opts.trace {
         check_writable(p)?;
     }
@@ -89,7 +86,8 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
         None => None,
     };
     let pacing = if opts.input.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
-    let (open, source, script) = record::open(&opts.input, pacing, user.clone())?;
+    let (open, source, script) =
+        record::with_output(opts.record.as_deref(), || record::open(&opts.input, pacing, user.clone()))?;
     let seconds = opts.input.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
     let mut header =
         header_for(open.remote.info(), open.product_id, source, opts.input.seed, script.map(|s| s.about.to_string()));

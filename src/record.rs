@@ -46,6 +46,20 @@ pub fn drain_raw<T: Transport>(remote: &mut Wiimote<T>, out: &mut Writer) -> std
     Ok(())
 }
 
+/// Runs `open` after making sure `path` can be written; if `open` fails, a
+/// file this call created is removed again (no empty recording is left).
+pub fn with_output<T>(path: Option<&Path>, open: impl FnOnce() -> Result<T>) -> Result<T> {
+    let created = path.filter(|p| !p.exists());
+    if let Some(p) = path {
+        check_writable(p)?;
+    }
+    open().inspect_err(|_| {
+        if let Some(p) = created {
+            let _ = std::fs::remove_file(p);
+        }
+    })
+}
+
 /// Fails before anything starts if `path` cannot be written.
 pub fn check_writable(path: &Path) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -105,9 +119,8 @@ pub fn open(
 /// Records until the time is up or `stop` is set. A remote lost midway ends
 /// the recording with what was read so far on disk, and an error.
 pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u64> {
-    check_writable(path)?;
     let pacing = if opts.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
-    let (mut open, source, script) = open(opts, pacing, None)?;
+    let (mut open, source, script) = with_output(Some(path), || open(opts, pacing, None))?;
     let seconds = opts.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
     let notes = script.map(|s| format!("script {}: {}", s.name, s.about));
     let header = header_for(open.remote.info(), open.product_id, source, opts.seed, notes);

@@ -97,3 +97,29 @@ fn devices_lists_or_explains_pairing() {
         other => panic!("exit status {other:?}"),
     }
 }
+
+#[test]
+fn without_a_remote_every_command_that_needs_one_says_so_in_one_sentence() {
+    // This machine (and CI's) has no Wii Remote. Where one is paired, the
+    // commands would start instead; the test then only checks the status.
+    let listed = Command::new(env!("CARGO_BIN_EXE_chahan")).arg("devices").output().unwrap();
+    if !String::from_utf8_lossy(&listed.stdout).contains("No Wii Remote is connected") {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("chahan-noremote-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("x.jsonl");
+    for args in [
+        vec!["play", "--headless", "--seconds", "1", "--record", out.to_str().unwrap()],
+        vec!["record", out.to_str().unwrap(), "--seconds", "1"],
+        vec!["calibrate", "--out", dir.join("c.json").to_str().unwrap()],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_chahan")).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains("no Wii Remote is connected") && err.contains("SYNC"), "{args:?}: {err}");
+    }
+    assert!(!out.exists(), "no empty recording is left behind");
+    std::fs::remove_dir_all(dir).ok();
+}
