@@ -128,6 +128,27 @@ pub enum Command {
         #[arg(long)]
         peer: Option<PathBuf>,
     },
+    /// Render a recording offscreen to PNG frames (needs EGL, no display).
+    #[cfg(feature = "viewer")]
+    Render {
+        /// The recording (*.jsonl).
+        file: PathBuf,
+        /// Where to write the frames.
+        #[arg(long)]
+        out: PathBuf,
+        /// Frames per second of simulated time.
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+        /// One frame at this time (s).
+        #[arg(long)]
+        at: Option<f64>,
+        /// Image width.
+        #[arg(long, default_value_t = 800)]
+        width: u32,
+        /// Image height.
+        #[arg(long, default_value_t = 600)]
+        height: u32,
+    },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {
         /// The recording (*.jsonl).

@@ -19,3 +19,5 @@ pub mod report;
 pub mod runtime;
 pub mod scripts;
 pub mod sim;
+#[cfg(feature = "viewer")]
+pub mod viewer;

@@ -110,6 +110,16 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}/report.md, report.json and the plots (SVG and PNG)", out.display());
             Ok(())
         }
+        #[cfg(feature = "viewer")]
+        Some(Command::Render { file, out, fps, at, width, height }) => {
+            let frames = chahan::viewer::render_recording(
+                &file,
+                &out,
+                &chahan::viewer::RenderOptions { fps, at, width: width.max(16), height: height.max(16) },
+            )?;
+            println!("wrote {} frame(s) into {}", frames.len(), out.display());
+            Ok(())
+        }
         Some(Command::Decode { file }) => {
             let stdout = std::io::stdout();
             let mut out = std::io::BufWriter::new(stdout.lock());

@@ -247,6 +247,8 @@ pub struct Snapshot {
     pub heights: Vec<f64>,
     /// Drawn heights (2.14–2.16).
     pub drawn_heights: Vec<f64>,
+    /// Which heightfield cells lie over the bottom.
+    pub inside: Vec<bool>,
     /// Texture offsets per quad, if computed.
     pub texture_offsets: Option<Vec<Vector2<f64>>>,
     /// Drawn field cells: centre (pan frame) and drawn volume (3.9–3.14).
@@ -677,6 +679,7 @@ impl Simulator {
             grid: (self.inner.n, self.inner.l),
             heights: self.inner.heights.clone(),
             drawn_heights,
+            inside: self.inner.inside.clone(),
             texture_offsets: self.inner.texture.as_ref().map(|t| t.offsets.clone()),
             field_cells,
             particles: self.particles.as_ref().map_or_else(Vec::new, |ps| ps.list.clone()),
