@@ -76,10 +76,12 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     if let Some(p) = &opts.trace {
         check_writable(p)?;
     }
-    let scene = match &opts.scene {
+    let mut scene = match &opts.scene {
         Some(f) => read_scene(f)?,
         None => Scene::default(),
     };
+    // play is headless until the window viewer exists: nothing draws the texture
+    scene.texture_sliding = false;
     // a scripted emulator runs on its own clock, as fast as it can
     let user = match &opts.calibration {
         Some(p) => Some(read_calibration(p)?),

@@ -209,17 +209,7 @@ mod tests {
     use crate::sim::Scene;
 
     fn sample(t: f64) -> Sample {
-        Sample {
-            t,
-            buttons: 0,
-            accel_raw: None,
-            accel: Some([0.0, 0.0, 1.0]),
-            gyro: Some([0.0; 3]),
-            gyro_fast: Some([false; 3]),
-            battery: None,
-            motion_plus: true,
-            motion_plus_extension: false,
-        }
+        Sample::from_values(t, [0.0, 0.0, 1.0], Some([0.0; 3]))
     }
 
     fn run(times: &[f64]) -> (Vec<f64>, Summary) {

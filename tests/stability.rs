@@ -127,17 +127,7 @@ fn steps_of_one_thirtieth_and_one_two_thousandth_of_a_second() {
 fn a_two_second_gap_then_a_burst_of_equal_timestamps() {
     let sim = Simulator::new(Scene::default(), 1).unwrap();
     let mut p = Pipeline::new(sim, FusionParams::default(), None);
-    let mut s = wiimote::Sample {
-        t: 0.0,
-        buttons: 0,
-        accel_raw: None,
-        accel: Some([0.0, 0.0, 1.0]),
-        gyro: Some([0.0; 3]),
-        gyro_fast: Some([false; 3]),
-        battery: None,
-        motion_plus: true,
-        motion_plus_extension: false,
-    };
+    let mut s = wiimote::Sample::from_values(0.0, [0.0, 0.0, 1.0], Some([0.0; 3]));
     let mut steps = 0;
     for k in 0..100 {
         s.t = k as f64 * 0.01;
@@ -247,17 +237,7 @@ fn stiff_fusion_settings_stay_stable() {
         for k in 0..3000 {
             let t = k as f64 * dt;
             let a = [0.3 * (5.0 * t).sin(), 0.0, 1.0];
-            let s = wiimote::Sample {
-                t,
-                buttons: 0,
-                accel_raw: None,
-                accel: Some(a),
-                gyro: Some([0.5 * (3.0 * t).cos(), 0.0, 0.0]),
-                gyro_fast: Some([false; 3]),
-                battery: None,
-                motion_plus: true,
-                motion_plus_extension: false,
-            };
+            let s = wiimote::Sample::from_values(t, a, Some([0.5 * (3.0 * t).cos(), 0.0, 0.0]));
             last = f.update(&s);
         }
         let p = last.unwrap();

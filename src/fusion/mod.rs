@@ -545,17 +545,7 @@ mod tests {
     use crate::sim::pan::pitch_roll;
 
     fn sample(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Sample {
-        Sample {
-            t,
-            buttons: 0,
-            accel_raw: None,
-            accel: Some(accel),
-            gyro,
-            gyro_fast: gyro.map(|_| [false; 3]),
-            battery: None,
-            motion_plus: gyro.is_some(),
-            motion_plus_extension: false,
-        }
+        Sample::from_values(t, accel, gyro)
     }
 
     #[test]

@@ -35,6 +35,25 @@ pub struct Sample {
     pub motion_plus_extension: bool,
 }
 
+impl Sample {
+    /// A sample from calibrated values alone (accelerometer in g, gyro in
+    /// rad/s), MotionPlus active when a gyro rate is given: for feeding the
+    /// fusion directly, in tests and tools.
+    pub fn from_values(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Self {
+        Self {
+            t,
+            buttons: 0,
+            accel_raw: None,
+            accel: Some(accel),
+            gyro,
+            gyro_fast: gyro.map(|_| [false; 3]),
+            battery: None,
+            motion_plus: gyro.is_some(),
+            motion_plus_extension: false,
+        }
+    }
+}
+
 /// What one report decoded to.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Decoded {
