@@ -72,6 +72,12 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+        /// Save the window as a PNG after --screenshot-after seconds, then close it.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Seconds before the screenshot.
+        #[arg(long, default_value_t = 3.0, requires = "screenshot")]
+        screenshot_after: f64,
     },
     /// Replay a recording through decoding, fusion and the simulator.
     Replay {
@@ -98,6 +104,12 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
+        /// Save the window as a PNG after --screenshot-after seconds, then close it.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Seconds before the screenshot.
+        #[arg(long, default_value_t = 3.0, requires = "screenshot")]
+        screenshot_after: f64,
     },
     /// Write a recording of a remote's raw reports (no simulation).
     Record {
@@ -148,6 +160,9 @@ pub enum Command {
         /// Image height.
         #[arg(long, default_value_t = 600)]
         height: u32,
+        /// Debug layers to draw: voxels, labels, regions, hypersurface, all.
+        #[arg(long, value_delimiter = ',')]
+        layers: Vec<String>,
     },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {

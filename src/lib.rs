@@ -10,6 +10,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod devices;
 pub mod fusion;
+pub mod hand;
 pub mod play;
 pub mod record;
 pub mod recording;
@@ -18,6 +19,7 @@ pub mod replay;
 pub mod report;
 pub mod runtime;
 pub mod scripts;
+pub mod session;
 pub mod sim;
 #[cfg(feature = "viewer")]
 pub mod viewer;

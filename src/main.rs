@@ -23,22 +23,58 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         None => {
-            // The demo: the built-in toss recording (headless until the viewer exists).
+            // The demo: the built-in toss recording, in the viewer where there is a display.
+            #[cfg(feature = "viewer")]
+            match chahan::viewer::live::replay(replay::demo_prepared()?, 1.0, None, &Default::default()) {
+                Ok(summary) => return print_replay(&summary, false),
+                Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
+                    eprintln!("chahan: {e}: replaying headless");
+                }
+                Err(e) => return Err(e),
+            }
             println!("{}", replay::replay_demo(&ReplayOptions::default())?);
             println!("(run `chahan --help` for the commands)");
             Ok(())
         }
         Some(Command::Devices) => devices::run(),
         Some(Command::Calibrate { remote: which, out }) => run_calibrate(which.device.as_deref(), which.emulate, out),
-        Some(Command::Replay { file, headless: _, speed: _, scene, seed, trace, trace_every, json }) => {
-            // The viewer is not built yet: every replay runs headless.
-            let summary = replay::replay(&file, &ReplayOptions { scene, seed, trace, trace_every })?;
-            if json {
-                println!("{}", serde_json::to_string(&summary)?);
-            } else {
-                println!("{summary}");
+        Some(Command::Replay {
+            file,
+            headless,
+            speed,
+            scene,
+            seed,
+            trace,
+            trace_every,
+            json,
+            screenshot,
+            screenshot_after,
+        }) => {
+            let opts = ReplayOptions { scene, seed, trace, trace_every };
+            if !headless {
+                if !(speed.is_finite() && speed > 0.0) {
+                    return Err(UsageError(format!("--speed must be a positive number, not {speed}")).into());
+                }
+                #[cfg(feature = "viewer")]
+                {
+                    let rec = chahan::recording::read(&file)?;
+                    let prepared = replay::Prepared::new(&rec, &file, &opts, true)?;
+                    let view = view_options(screenshot, screenshot_after);
+                    match chahan::viewer::live::replay(prepared, speed, opts.trace.clone(), &view) {
+                        Ok(summary) => return print_replay(&summary, json),
+                        Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
+                            eprintln!("chahan: {e}: replaying headless");
+                        }
+                        Err(e) => return Err(e),
+                    }
+                }
+                #[cfg(not(feature = "viewer"))]
+                {
+                    let _ = (screenshot, screenshot_after);
+                    eprintln!("chahan: built without the viewer: replaying headless");
+                }
             }
-            Ok(())
+            print_replay(&replay::replay(&file, &opts)?, json)
         }
         Some(Command::Play {
             remote: which,
@@ -46,43 +82,27 @@ fn run(cli: Cli) -> Result<()> {
             record,
             calibration,
             scene,
-            headless: _,
+            headless,
             trace,
             seconds,
             seed,
             json,
+            screenshot,
+            screenshot_after,
         }) => {
-            // The viewer is not built yet: play runs headless.
             let stop = interrupt_flag()?;
-            let input =
-                chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed };
-            let summary =
-                chahan::play::play(&chahan::play::PlayOptions { input, record, scene, trace, calibration }, stop)?;
-            if json {
-                println!("{}", serde_json::to_string(&summary)?);
+            let input = record_options(which, script, seconds, seed);
+            let opts = chahan::play::PlayOptions { input, record, scene, trace, calibration, viewer: None };
+            let summary = if headless {
+                chahan::play::play(&opts, stop)?
             } else {
-                println!(
-                    "played {:.2} s ({} steps), latency median {:.2} ms (p99 {:.2} ms); end: inner {:.1} cm³, spilled {:.1} cm³",
-                    summary.run.duration_s,
-                    summary.run.steps,
-                    summary.latency_median_ms,
-                    summary.latency_p99_ms,
-                    summary.run.end.inner * 1e6,
-                    summary.run.end.spilled * 1e6
-                );
-            }
-            match &summary.lost {
-                Some(why) => Err(anyhow::anyhow!(
-                    "{why}{}",
-                    summary.recording.as_ref().map(|r| format!("; the recording so far is in {r}")).unwrap_or_default()
-                )),
-                None => Ok(()),
-            }
+                play_in_viewer(opts, stop, screenshot, screenshot_after)?
+            };
+            print_play(&summary, json)
         }
         Some(Command::Record { file, remote: which, script, seconds, seed }) => {
             let stop = interrupt_flag()?;
-            let opts =
-                chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed };
+            let opts = record_options(which, script, seconds, seed);
             let n = chahan::record::record(&file, &opts, &stop)?;
             println!("wrote {} ({n} data reports)", file.display());
             Ok(())
@@ -111,11 +131,12 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         #[cfg(feature = "viewer")]
-        Some(Command::Render { file, out, fps, at, width, height }) => {
+        Some(Command::Render { file, out, fps, at, width, height, layers }) => {
+            let layers = chahan::viewer::layers::Layers::from_names(&layers).map_err(UsageError)?;
             let frames = chahan::viewer::render_recording(
                 &file,
                 &out,
-                &chahan::viewer::RenderOptions { fps, at, width: width.max(16), height: height.max(16) },
+                &chahan::viewer::RenderOptions { fps, at, width: width.max(16), height: height.max(16), layers },
             )?;
             println!("wrote {} frame(s) into {}", frames.len(), out.display());
             Ok(())
@@ -135,6 +156,75 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
     }
+}
+
+#[cfg(feature = "viewer")]
+fn view_options(screenshot: Option<PathBuf>, after_s: f64) -> chahan::viewer::live::ViewOptions {
+    chahan::viewer::live::ViewOptions {
+        screenshot: screenshot.map(|path| chahan::viewer::window::Screenshot { path, after_s }),
+    }
+}
+
+#[cfg(feature = "viewer")]
+fn play_in_viewer(
+    opts: chahan::play::PlayOptions,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    screenshot: Option<PathBuf>,
+    after_s: f64,
+) -> Result<chahan::play::PlaySummary> {
+    chahan::viewer::live::play(opts, stop, &view_options(screenshot, after_s))
+}
+
+#[cfg(not(feature = "viewer"))]
+fn play_in_viewer(
+    opts: chahan::play::PlayOptions,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    _: Option<PathBuf>,
+    _: f64,
+) -> Result<chahan::play::PlaySummary> {
+    eprintln!("chahan: built without the viewer: playing headless");
+    chahan::play::play(&opts, stop)
+}
+
+fn print_replay(summary: &replay::ReplaySummary, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(summary)?);
+    } else {
+        println!("{summary}");
+    }
+    Ok(())
+}
+
+fn print_play(summary: &chahan::play::PlaySummary, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(summary)?);
+    } else {
+        println!(
+            "played {:.2} s ({} steps), latency median {:.2} ms (p99 {:.2} ms); end: inner {:.1} cm³, spilled {:.1} cm³",
+            summary.run.duration_s,
+            summary.run.steps,
+            summary.latency_median_ms,
+            summary.latency_p99_ms,
+            summary.run.end.inner * 1e6,
+            summary.run.end.spilled * 1e6
+        );
+    }
+    match &summary.lost {
+        Some(why) => Err(anyhow::anyhow!(
+            "{why}{}",
+            summary.recording.as_ref().map(|r| format!("; the recording so far is in {r}")).unwrap_or_default()
+        )),
+        None => Ok(()),
+    }
+}
+
+fn record_options(
+    which: chahan::cli::RemoteArgs,
+    script: Option<String>,
+    seconds: Option<f64>,
+    seed: u64,
+) -> chahan::record::RecordOptions {
+    chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed, hand: None }
 }
 
 /// A flag that Ctrl-C sets (the loops then end cleanly, files flushed).

@@ -20,7 +20,8 @@ use wiimote::{Event, Sample, Transport, Wiimote};
 use crate::record::{self, RecordOptions, check_writable, header_for};
 use crate::recording::Writer;
 use crate::replay::read_scene;
-use crate::runtime::{Pipeline, Summary, TraceRow};
+use crate::runtime::{Pipeline, Summary, TraceWriter};
+use crate::session::{Control, Next, Publisher, RollingMedian, Status, ViewerLink, next_control};
 use crate::sim::{Scene, Simulator};
 
 /// What to play with.
@@ -38,6 +39,8 @@ pub struct PlayOptions {
     /// factory accelerometer values and seeds the gyro bias; stored in the
     /// recording's header.
     pub calibration: Option<PathBuf>,
+    /// The viewer, if one shows the play.
+    pub viewer: Option<ViewerLink>,
 }
 
 /// Reads a calibration file written by `chahan calibrate`.
@@ -51,6 +54,8 @@ pub fn read_calibration(path: &Path) -> Result<wiimote::calibration::UserCalibra
 enum Input {
     /// A sample with its stored (recording) time and when it was read.
     Sample(Sample, Instant),
+    /// The remote's battery and MotionPlus state changed.
+    Status(Option<u8>, String),
     /// The remote is gone (the message), or the input ended.
     End(Option<String>),
 }
@@ -80,14 +85,14 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
         Some(f) => read_scene(f)?,
         None => Scene::default(),
     };
-    // play is headless until the window viewer exists: nothing draws the texture
-    scene.texture_sliding = false;
-    // a scripted emulator runs on its own clock, as fast as it can
+    // only a viewer draws the texture
+    scene.texture_sliding &= opts.viewer.is_some();
+    // a scripted emulator runs on its own clock, as fast as it can, unless someone watches
     let user = match &opts.calibration {
         Some(p) => Some(read_calibration(p)?),
         None => None,
     };
-    let pacing = if opts.input.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
+    let pacing = if opts.input.script.is_some() && opts.viewer.is_none() { Pacing::Virtual } else { Pacing::RealTime };
     let (open, source, script) =
         record::with_output(opts.record.as_deref(), || record::open(&opts.input, pacing, user.clone()))?;
     let seconds = opts.input.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
@@ -104,7 +109,9 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     let fusion = scene.fusion.clone();
     let sim = Simulator::new(scene, opts.input.seed)?;
     let bias = user.as_ref().and_then(|u| u.gyro_bias);
-    let mut summary = simulate(Pipeline::new(sim, fusion, bias), &rx, opts.trace.as_deref())?;
+    let source = format!("live: {}", if opts.input.emulate { "emulator" } else { "Wii Remote" });
+    let link = opts.viewer.as_ref().map(|l| (l, source));
+    let mut summary = simulate(Pipeline::new(sim, fusion, bias), &rx, opts.trace.as_deref(), link, &stop)?;
     stop.store(true, Ordering::Relaxed);
     let written = input.join().map_err(|_| anyhow::anyhow!("the input thread failed"))?;
     written.context("cannot write the recording")?;
@@ -122,7 +129,13 @@ fn input_loop<T: Transport>(
 ) -> std::io::Result<()> {
     let start = remote.now();
     let mut stored = TimeBase::default();
+    let mut status = None;
     let end = loop {
+        let now = (remote.info().battery, motion_plus_label(remote.motion_plus()));
+        if status.as_ref() != Some(&now) {
+            status = Some(now.clone());
+            let _ = tx.send(Input::Status(now.0, now.1));
+        }
         if stop.load(Ordering::Relaxed) || remote.now() - start >= seconds {
             break None;
         }
@@ -176,32 +189,66 @@ impl TimeBase {
     }
 }
 
-/// The simulation thread's loop.
-fn simulate(mut pipeline: Pipeline, rx: &Receiver<Input>, trace: Option<&Path>) -> Result<PlaySummary> {
-    let mut out = match trace {
-        Some(p) => Some(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("cannot write {}", p.display()))?,
-        )),
-        None => None,
-    };
-    let mut failed: Option<std::io::Error> = None;
-    let mut write = |row: &TraceRow| {
-        if let (Some(w), None) = (out.as_mut(), failed.as_ref()) {
-            use std::io::Write as _;
-            if let Err(e) =
-                serde_json::to_writer(&mut *w, row).map_err(std::io::Error::from).and_then(|()| w.write_all(b"\n"))
-            {
-                failed = Some(e);
+/// How the overlay names a MotionPlus state.
+fn motion_plus_label(state: wiimote::MotionPlusState) -> String {
+    match state {
+        wiimote::MotionPlusState::Absent => "absent (accelerometer-only tilt)".into(),
+        wiimote::MotionPlusState::Active(mode) => format!("active ({mode:?})"),
+        wiimote::MotionPlusState::Missing => "lost (re-probing; accelerometer-only tilt)".into(),
+    }
+}
+
+/// The simulation thread's loop: samples in, steps run, frames published
+/// to the viewer (if any), controls taken from it.
+fn simulate(
+    mut pipeline: Pipeline,
+    rx: &Receiver<Input>,
+    trace: Option<&Path>,
+    viewer: Option<(&ViewerLink, String)>,
+    stop: &AtomicBool,
+) -> Result<PlaySummary> {
+    let mut trace = TraceWriter::create(trace, 1)?;
+    let mut publisher = viewer.as_ref().map(|(l, _)| Publisher::new(&l.mailbox));
+    let mut status =
+        Status { source: viewer.as_ref().map(|(_, s)| s.clone()).unwrap_or_default(), ..Status::default() };
+    let link = viewer.map(|(l, _)| l);
+    let mut latencies = Vec::new();
+    let mut recent = RollingMedian::default();
+    let mut lost = None;
+    loop {
+        if let Some(link) = link {
+            match next_control(&link.controls, Duration::ZERO) {
+                Next::Got(Control::ResetRest) => pipeline.fusion_mut().reset_position(),
+                Next::Got(Control::Quit) | Next::Closed => stop.store(true, Ordering::Relaxed),
+                // pausing, stepping, speed and restart are for replays
+                Next::Got(_) | Next::Nothing => {}
             }
         }
-    };
-    let mut latencies = Vec::new();
-    let mut lost = None;
-    for msg in rx.iter() {
+        let msg = match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(m) => m,
+            Err(crossbeam_channel::RecvTimeoutError::Timeout) => continue,
+            Err(crossbeam_channel::RecvTimeoutError::Disconnected) => break,
+        };
         match msg {
             Input::Sample(s, read_at) => {
-                pipeline.push(&s, &mut write);
-                latencies.push(read_at.elapsed().as_secs_f64() * 1e3);
+                let before = pipeline.sim().steps();
+                let start = Instant::now();
+                pipeline.push(&s, &mut |r| trace.row(r));
+                if let Some(p) = publisher.as_mut() {
+                    let steps = pipeline.sim().steps() - before;
+                    if steps > 0 {
+                        p.steps.push(start.elapsed().as_secs_f64() / steps as f64);
+                    }
+                    status.latency_median_s = Some(recent.median());
+                    p.offer(&pipeline, status.clone(), false);
+                }
+                let latency = read_at.elapsed().as_secs_f64();
+                recent.push(latency);
+                latencies.push(latency * 1e3);
+            }
+            Input::Status(battery, motion_plus) => {
+                status.battery = battery;
+                status.motion_plus = motion_plus;
             }
             Input::End(reason) => {
                 lost = reason;
@@ -209,13 +256,11 @@ fn simulate(mut pipeline: Pipeline, rx: &Receiver<Input>, trace: Option<&Path>) 
             }
         }
     }
-    let run = pipeline.finish(&mut write);
-    if let Some(e) = failed {
-        anyhow::bail!("cannot write the trace: {e}");
-    }
-    if let Some(mut w) = out {
-        use std::io::Write as _;
-        w.flush().context("cannot write the trace")?;
+    let run = pipeline.finish(&mut |r| trace.row(r));
+    trace.finish()?;
+    if let Some(p) = publisher.as_mut() {
+        status.ended = Some(lost.clone().unwrap_or_else(|| "play ended".into()));
+        p.offer(&pipeline, status, true);
     }
     latencies.sort_by(f64::total_cmp);
     let pick =

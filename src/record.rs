@@ -86,6 +86,8 @@ pub struct RecordOptions {
     pub seconds: Option<f64>,
     /// The seed written into the header.
     pub seed: u64,
+    /// With `emulate` and no script: the hand the viewer drives.
+    pub hand: Option<std::sync::Arc<crate::hand::HandInput>>,
 }
 
 /// Opens the remote a recording or a play asks for.
@@ -109,9 +111,13 @@ pub fn open(
         None => None,
     };
     let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::default() };
-    let open = match script {
-        Some(s) => remote::open_emulator(config, s.motion(), pacing, driver)?,
-        None => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, driver)?,
+    let open = match (script, &opts.hand) {
+        (Some(s), _) => remote::open_emulator(config, s.motion(), pacing, driver)?,
+        (None, Some(hand)) => {
+            let hand = crate::hand::Hand::new(hand.clone(), crate::hand::HandParams::default());
+            remote::open_emulator(config, hand, pacing, driver)?
+        }
+        (None, None) => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, driver)?,
     };
     Ok((open, "emulator", script))
 }

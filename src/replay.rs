@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use crate::recording::{self, Recording};
-use crate::runtime::{Pipeline, Summary, TraceRow};
+use crate::runtime::{Pipeline, Summary, TraceWriter};
 use crate::sim::{Scene, Simulator};
 
 /// A usage error: exit status 2 (a bad scene file, for example).
@@ -89,54 +89,79 @@ pub fn replay_demo(opts: &ReplayOptions) -> Result<ReplaySummary> {
     replay_recording(&recording::parse(path, DEMO.1)?, path, opts)
 }
 
-fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
-    let rec = rec.clone();
-    let mut scene = scene_for(&rec, opts.scene.as_deref(), path)?;
-    scene.texture_sliding = false; // only the viewer draws it
-    let fusion = scene.fusion.clone();
-    let sim = Simulator::new(scene, opts.seed.unwrap_or(rec.header.seed))?;
-    let bias = rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias);
-    let mut pipeline = Pipeline::new(sim, fusion, bias);
-    let (samples, counters) = recording::decode_samples(&rec);
-    let mut trace = match &opts.trace {
-        Some(p) => Some(std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("cannot write the trace {}", p.display()))?,
-        )),
-        None => None,
-    };
-    let every = opts.trace_every.max(1);
-    let mut n = 0u64;
-    let mut io_error: Option<std::io::Error> = None;
-    let mut write = |row: &TraceRow| {
-        n += 1;
-        if let (Some(w), true, None) = (trace.as_mut(), (n - 1) % every == 0, io_error.as_ref()) {
-            if let Err(e) =
-                serde_json::to_writer(&mut *w, row).map_err(std::io::Error::from).and_then(|()| w.write_all(b"\n"))
-            {
-                io_error = Some(e);
-            }
+/// The built-in demo recording, decoded for a viewer.
+pub fn demo_prepared() -> Result<Prepared> {
+    let path = Path::new(DEMO.0);
+    Prepared::new(&recording::parse(path, DEMO.1)?, path, &ReplayOptions::default(), true)
+}
+
+/// A recording decoded and ready to run: what a replay, headless or in the
+/// viewer, starts from (and restarts from).
+pub struct Prepared {
+    /// The recording's name.
+    pub path: String,
+    /// The scene it runs with.
+    pub scene: Scene,
+    /// The simulator's seed.
+    pub seed: u64,
+    /// The gyro bias from the header's user calibration.
+    pub bias: Option<[f64; 3]>,
+    /// The decoded samples.
+    pub samples: Vec<wiimote::Sample>,
+    /// What the decoder skipped.
+    pub counters: wiimote::DecodeCounters,
+    /// Warnings about the file.
+    pub warnings: Vec<String>,
+}
+
+impl Prepared {
+    /// Decodes `rec`; `texture`: compute texture sliding (only a viewer draws it).
+    pub fn new(rec: &Recording, path: &Path, opts: &ReplayOptions, texture: bool) -> Result<Self> {
+        let mut scene = scene_for(rec, opts.scene.as_deref(), path)?;
+        scene.texture_sliding &= texture;
+        let (samples, counters) = recording::decode_samples(rec);
+        Ok(Self {
+            path: path.display().to_string(),
+            scene,
+            seed: opts.seed.unwrap_or(rec.header.seed),
+            bias: rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias),
+            samples,
+            counters,
+            warnings: rec.warnings.clone(),
+        })
+    }
+
+    /// A fresh pipeline at the recording's start.
+    pub fn pipeline(&self) -> Result<Pipeline> {
+        let sim = Simulator::new(self.scene.clone(), self.seed)?;
+        Ok(Pipeline::new(sim, self.scene.fusion.clone(), self.bias))
+    }
+
+    /// The summary of a run of it.
+    pub fn summary(&self, run: Summary, wall: f64) -> ReplaySummary {
+        ReplaySummary {
+            recording: self.path.clone(),
+            steps_per_s: run.steps as f64 / wall.max(1e-9),
+            wall_s: wall,
+            decode_warnings: self.counters.skipped() + self.counters.invalid_gyro_frames,
+            file_warnings: self.warnings.clone(),
+            run,
         }
-    };
+    }
+}
+
+fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
+    let prepared = Prepared::new(rec, path, opts, false)?;
+    let mut pipeline = prepared.pipeline()?;
+    let mut trace = TraceWriter::create(opts.trace.as_deref(), opts.trace_every)?;
     let start = Instant::now();
-    for s in &samples {
-        pipeline.push(s, &mut write);
+    for s in &prepared.samples {
+        pipeline.push(s, &mut |r| trace.row(r));
     }
-    let run = pipeline.finish(&mut write);
+    let run = pipeline.finish(&mut |r| trace.row(r));
     let wall = start.elapsed().as_secs_f64();
-    if let Some(e) = io_error {
-        anyhow::bail!("cannot write the trace: {e}");
-    }
-    if let Some(mut w) = trace {
-        w.flush().context("cannot write the trace")?;
-    }
-    Ok(ReplaySummary {
-        recording: path.display().to_string(),
-        steps_per_s: run.steps as f64 / wall.max(1e-9),
-        wall_s: wall,
-        decode_warnings: counters.skipped() + counters.invalid_gyro_frames,
-        file_warnings: rec.warnings.clone(),
-        run,
-    })
+    trace.finish()?;
+    Ok(prepared.summary(run, wall))
 }
 
 impl std::fmt::Display for ReplaySummary {

@@ -89,6 +89,8 @@ pub struct Pipeline {
     pose: Option<FusedPose>,
     summary: Summary,
     profile: Option<Profile>,
+    /// Home held in the last sample (a press resets the rest position).
+    home: bool,
 }
 
 impl Pipeline {
@@ -102,6 +104,7 @@ impl Pipeline {
             pose: None,
             summary: Summary::default(),
             profile: None,
+            home: false,
         }
     }
 
@@ -141,6 +144,12 @@ impl Pipeline {
         }
         self.last_t = Some(self.last_t.map_or(t, |l| l.max(t)));
         self.summary.samples += 1;
+        let home = s.buttons & wiimote::protocol::buttons::HOME != 0;
+        if home && !self.home {
+            // the remote's Home button: the pan's position now is its rest position
+            self.fusion.reset_position();
+        }
+        self.home = home;
         let shifted = Sample { t, ..*s };
         let start = self.profile.as_ref().map(|_| Instant::now());
         let fused = self.fusion.update(&shifted);
@@ -150,6 +159,20 @@ impl Pipeline {
         if let Some(p) = fused {
             self.pose = Some(p);
         }
+    }
+
+    /// Runs one step if it falls before the sample at `sample_t` (the
+    /// sample's own clock) is due; returns whether it ran. Stepping this way
+    /// and then pushing the sample gives exactly the steps `push` alone gives.
+    pub fn step_before(&mut self, sample_t: f64, on_step: &mut dyn FnMut(&TraceRow)) -> bool {
+        let (Some(t0), Some(pose)) = (self.t0, self.pose) else { return false };
+        let next = (self.sim.steps() + 1) as f64 * self.sim.scene().dt;
+        if next >= sample_t - t0 {
+            return false;
+        }
+        self.sim.step(&pose.pose);
+        on_step(&self.row(&pose));
+        true
     }
 
     /// Runs the steps due up to the last sample's time (at the end of input).
@@ -200,6 +223,57 @@ impl Pipeline {
             spilled: totals.spilled,
             com: self.sim.centre_of_mass().map_or([0.0; 3], v),
         }
+    }
+}
+
+/// Writes trace rows (RECORDING.md's trace format), every `every`-th step;
+/// the first write error is kept and reported by [`TraceWriter::finish`].
+pub struct TraceWriter {
+    out: Option<std::io::BufWriter<std::fs::File>>,
+    every: u64,
+    n: u64,
+    failed: Option<std::io::Error>,
+}
+
+impl TraceWriter {
+    /// A writer to `path` (none: rows are dropped).
+    pub fn create(path: Option<&std::path::Path>, every: u64) -> anyhow::Result<Self> {
+        use anyhow::Context as _;
+        let out = match path {
+            Some(p) => Some(std::io::BufWriter::new(
+                std::fs::File::create(p).with_context(|| format!("cannot write the trace {}", p.display()))?,
+            )),
+            None => None,
+        };
+        Ok(Self { out, every: every.max(1), n: 0, failed: None })
+    }
+
+    /// Takes one step's row.
+    pub fn row(&mut self, row: &TraceRow) {
+        use std::io::Write as _;
+        self.n += 1;
+        if (self.n - 1) % self.every != 0 || self.failed.is_some() {
+            return;
+        }
+        if let Some(w) = self.out.as_mut() {
+            let written =
+                serde_json::to_writer(&mut *w, row).map_err(std::io::Error::from).and_then(|()| w.write_all(b"\n"));
+            if let Err(e) = written {
+                self.failed = Some(e);
+            }
+        }
+    }
+
+    /// Flushes; the first error, if any.
+    pub fn finish(self) -> anyhow::Result<()> {
+        use std::io::Write as _;
+        if let Some(e) = self.failed {
+            anyhow::bail!("cannot write the trace: {e}");
+        }
+        if let Some(mut w) = self.out {
+            w.flush().map_err(|e| anyhow::anyhow!("cannot write the trace: {e}"))?;
+        }
+        Ok(())
     }
 }
 

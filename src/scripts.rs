@@ -59,7 +59,7 @@ fn still(_: f64) -> Vector3<f64> {
 /// One toss starting at `t0`: the pan rises `height` and comes back in
 /// `period` s (for 6 cm in 0.25 s, ±19 m/s²: at the top it falls away
 /// faster than gravity and the rice leaves it).
-fn toss_height(t: f64, t0: f64, height: f64, period: f64) -> f64 {
+pub(crate) fn toss_height(t: f64, t0: f64, height: f64, period: f64) -> f64 {
     let u = t - t0;
     if (0.0..period).contains(&u) { height * (1.0 - (std::f64::consts::TAU * u / period).cos()) / 2.0 } else { 0.0 }
 }

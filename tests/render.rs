@@ -13,7 +13,8 @@ fn stats(pixels: &[[u8; 4]], w: usize) -> (f64, f64, f64) {
         pixels.iter().map(|p| 0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2])).collect();
     let mean = lum.iter().sum::<f64>() / lum.len() as f64;
     let sd = (lum.iter().map(|l| (l - mean).powi(2)).sum::<f64>() / lum.len() as f64).sqrt();
-    let rice = |p: &[u8; 4]| p[0] > 215 && p[1] > 190 && p[2] < 215;
+    // light and warm: the textured surface and the grains, not the sky (bluer) or the table (darker)
+    let rice = |p: &[u8; 4]| p[0] > 170 && p[1] > 160 && p[0] >= p[2].saturating_add(8);
     let is: Vec<bool> = pixels.iter().map(rice).collect();
     let count = is.iter().filter(|&&r| r).count();
     let h = pixels.len() / w;
@@ -26,11 +27,29 @@ fn stats(pixels: &[[u8; 4]], w: usize) -> (f64, f64, f64) {
     (sd, count as f64 / pixels.len() as f64, interior as f64 / count.max(1) as f64)
 }
 
+/// 2×2 block means.
+fn downsample(pixels: &[[u8; 4]], w: usize) -> Vec<[u8; 4]> {
+    let h = pixels.len() / w;
+    (0..h / 2)
+        .flat_map(|y| (0..w / 2).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let at = |dx: usize, dy: usize| pixels[(2 * y + dy) * w + 2 * x + dx];
+            let mut m = [0u8; 4];
+            for c in 0..4 {
+                let sum: u32 = [at(0, 0), at(1, 0), at(0, 1), at(1, 1)].iter().map(|p| u32::from(p[c])).sum();
+                m[c] = (sum / 4) as u8;
+            }
+            m
+        })
+        .collect()
+}
+
 #[test]
 fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
     let offscreen = match Offscreen::new() {
         Ok(o) => o,
         Err(e) => {
+            assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
             println!("skipped: {e}");
             return;
         }
@@ -40,7 +59,7 @@ fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
     let dir = std::env::temp_dir().join(format!("chahan-render-{}", std::process::id()));
     let frame = |t: f64| {
         let out = dir.join(format!("{t}"));
-        let opts = RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240 };
+        let opts = RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240, layers: Default::default() };
         let files = render_recording(&rec, &out, &opts).unwrap();
         assert_eq!(files.len(), 1);
         let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
@@ -50,11 +69,39 @@ fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
         assert_eq!((info.width, info.height), (320, 240));
         buf.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect::<Vec<_>>()
     };
-    let (sd, rice, solid) = stats(&frame(1.0), 320);
+    // (the surface's rice texture has darker gaps between grains: judge
+    // coverage on 2×2 block means, as the eye does from a distance)
+    let (sd, rice, solid) = stats(&downsample(&frame(1.0), 320), 160);
     assert!(sd > 10.0, "the resting frame is not blank: {sd}");
+    println!("resting: rice {rice}, solid {solid}");
     assert!(rice > 0.05 && solid > 0.7, "the rice covers the pan as a surface: {rice} {solid}");
-    let (sd, rice, grains) = stats(&frame(2.1), 320);
+    let (sd, rice, grains) = stats(&downsample(&frame(2.1), 320), 160);
     assert!(sd > 10.0, "the toss frame is not blank: {sd}");
     assert!(rice > 0.01 && grains < solid - 0.2, "the rice in the air is drawn as grains: {rice} {grains} vs {solid}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
+    if let Err(e) = Offscreen::new() {
+        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
+        println!("skipped: {e}");
+        return;
+    }
+    let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tosses.jsonl");
+    let dir = std::env::temp_dir().join(format!("chahan-render-layers-{}", std::process::id()));
+    let count = |layers| {
+        let opts = RenderOptions { fps: 30.0, at: Some(2.15), width: 320, height: 240, layers };
+        let files = render_recording(&rec, &dir, &opts).unwrap();
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        reader.next_frame(&mut buf).unwrap();
+        // saturated blue: the heat ramp's low end and the "above" label
+        buf.chunks(4).filter(|c| c[2] > 150 && c[0] < 120 && c[1] < 170).count()
+    };
+    let plain = count(chahan::viewer::layers::Layers::default());
+    let all = count(chahan::viewer::layers::Layers::from_names(&["all".into()]).unwrap());
+    assert!(plain < 50 && all > 2000, "blue pixels without layers {plain}, with {all}");
     std::fs::remove_dir_all(dir).ok();
 }

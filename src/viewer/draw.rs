@@ -1,151 +1,278 @@
 //! The scene: a table, the pan (bottom, side wall, handle) at the fused pose,
-//! the inner rice as a surface over the drawn heights (2.14–2.16), the upper
-//! rice as grains per field cell scaled with its drawn volume (3.3.3), and
-//! outer rice as clumps of grains within each particle's radius (3.4), all
-//! grains one instanced mesh.
+//! the inner rice as a surface over the drawn heights (2.14–2.16) with the
+//! sliding rice texture (3.1–3.5), the upper rice as grains per field cell
+//! scaled in steps with its drawn volume (3.3.3), outer rice as clumps of
+//! grains within each particle's radius (3.4) — all grains one instanced
+//! mesh — and the debug layers.
+//!
+//! [`Drawing`] lives as long as its OpenGL context: materials, the texture
+//! and the static meshes are made once; [`Drawing::update`] rebuilds only
+//! what a snapshot changes.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use three_d::{
-    AmbientLight, Camera, ClearState, CpuMaterial, CpuMesh, DirectionalLight, Gm, Indices, InstancedMesh, Instances,
-    Mat4, Mesh, PhysicalMaterial, Positions, RenderTarget, Srgba, Vec3, Viewport, degrees, vec3,
+    AmbientLight, Camera, ClearState, Context, CpuMaterial, CpuMesh, CpuTexture, DirectionalLight, Gm, Indices,
+    InstancedMesh, Instances, Mat4, Mesh, PhysicalMaterial, Positions, RenderTarget, Srgba, TextureData, Vec2, Vec3,
+    Viewport, Wrapping, degrees, vec2, vec3,
 };
 
-use crate::sim::Snapshot;
+use super::layers::{self, Layers};
+use super::texture::{TILE, rice_tile};
+use crate::sim::{FieldView, Snapshot};
 
 const RICE: Srgba = Srgba { r: 240, g: 226, b: 190, a: 255 };
+
+/// Side wall height of the thesis's pan (m).
+const WALL_HEIGHT: f32 = 0.066;
+
+/// A grain's length (m).
+const GRAIN: f64 = 0.004;
 
 fn v(p: Vector3<f64>) -> Vec3 {
     vec3(p.x as f32, p.y as f32, p.z as f32)
 }
 
-/// Everything drawn for one snapshot.
-pub struct Scene {
-    camera: Camera,
-    objects: Vec<Gm<Mesh, PhysicalMaterial>>,
-    grains: Option<Gm<InstancedMesh, PhysicalMaterial>>,
-    lights: (DirectionalLight, AmbientLight),
+/// The camera the offscreen frames use (and the window starts from).
+pub fn default_camera(width: u32, height: u32) -> Camera {
+    Camera::new_perspective(
+        Viewport::new_at_origo(width, height),
+        vec3(0.0, -0.55, 0.45),
+        vec3(0.0, 0.0, 0.05),
+        vec3(0.0, 0.0, 1.0),
+        degrees(45.0),
+        0.01,
+        10.0,
+    )
 }
 
-fn material(context: &three_d::Context, color: Srgba, metallic: f32, roughness: f32) -> PhysicalMaterial {
+/// A piece of the pan with its transformation in the pan's frame.
+struct Part {
+    object: Gm<Mesh, PhysicalMaterial>,
+    local: fn(f32) -> Mat4,
+}
+
+/// Everything drawn, kept between frames.
+pub struct Drawing {
+    context: Context,
+    table: Gm<Mesh, PhysicalMaterial>,
+    pan: Vec<Part>,
+    rice: PhysicalMaterial,
+    textured_rice: PhysicalMaterial,
+    plain: PhysicalMaterial,
+    glass: PhysicalMaterial,
+    grain_mesh: CpuMesh,
+    surface: Option<Gm<Mesh, PhysicalMaterial>>,
+    grains: Option<Gm<InstancedMesh, PhysicalMaterial>>,
+    opaque_layers: Option<Gm<InstancedMesh, PhysicalMaterial>>,
+    glass_layers: Option<Gm<InstancedMesh, PhysicalMaterial>>,
+    ellipsoid: Option<Gm<Mesh, PhysicalMaterial>>,
+    lights: (DirectionalLight, AmbientLight),
+    grain_count: usize,
+}
+
+fn material(context: &Context, color: Srgba, metallic: f32, roughness: f32) -> PhysicalMaterial {
     PhysicalMaterial::new_opaque(context, &CpuMaterial { albedo: color, metallic, roughness, ..Default::default() })
 }
 
-impl Scene {
-    /// Builds the scene's meshes from a snapshot.
-    pub fn new(context: &three_d::Context, s: &Snapshot) -> Self {
+fn rice_texture() -> CpuTexture {
+    let size = 256;
+    CpuTexture {
+        data: TextureData::RgbaU8(rice_tile(size, 11)),
+        width: size as u32,
+        height: size as u32,
+        wrap_s: Wrapping::Repeat,
+        wrap_t: Wrapping::Repeat,
+        ..Default::default()
+    }
+}
+
+impl Drawing {
+    /// Materials, texture and static meshes on `context`.
+    pub fn new(context: &Context) -> Self {
+        let steel = |c| material(context, c, 0.6, 0.4);
+        let part = |mesh: CpuMesh, m: PhysicalMaterial, local: fn(f32) -> Mat4| Part {
+            object: Gm::new(Mesh::new(context, &mesh), m),
+            local,
+        };
+        let pan = vec![
+            part(CpuMesh::circle(64), steel(Srgba::new(70, 72, 78, 255)), Mat4::from_scale),
+            part(CpuMesh::cylinder(64), steel(Srgba::new(90, 92, 98, 255)), |r| {
+                Mat4::from_nonuniform_scale(r, r, WALL_HEIGHT) * Mat4::from_angle_y(degrees(-90.0))
+            }),
+            part(CpuMesh::cube(), material(context, Srgba::new(40, 30, 25, 255), 0.0, 0.9), |r| {
+                Mat4::from_translation(vec3(0.0, -r - 0.12, 0.05)) * Mat4::from_nonuniform_scale(0.015, 0.12, 0.012)
+            }),
+        ];
+        let mut table =
+            Gm::new(Mesh::new(context, &CpuMesh::square()), material(context, Srgba::new(120, 90, 70, 255), 0.0, 0.8));
+        table.set_transformation(Mat4::from_translation(vec3(0.0, 0.0, -0.1)) * Mat4::from_scale(0.6));
+        let textured_rice = PhysicalMaterial::new_opaque(
+            context,
+            &CpuMaterial { albedo_texture: Some(rice_texture()), roughness: 0.9, metallic: 0.0, ..Default::default() },
+        );
+        let mut grain_mesh = CpuMesh::sphere(3);
+        grain_mesh.transform(Mat4::from_nonuniform_scale(1.0, 0.55, 0.55)).ok();
+        let glass = PhysicalMaterial::new_transparent(
+            context,
+            &CpuMaterial { albedo: Srgba::new(255, 255, 255, 90), roughness: 0.8, ..Default::default() },
+        );
+        Self {
+            context: context.clone(),
+            table,
+            pan,
+            rice: material(context, RICE, 0.0, 0.9),
+            textured_rice,
+            plain: material(context, Srgba::WHITE, 0.0, 0.7),
+            glass,
+            grain_mesh,
+            surface: None,
+            grains: None,
+            opaque_layers: None,
+            glass_layers: None,
+            ellipsoid: None,
+            lights: (
+                DirectionalLight::new(context, 2.5, Srgba::WHITE, vec3(-0.4, 0.5, -1.0)),
+                AmbientLight::new(context, 0.45, Srgba::WHITE),
+            ),
+            grain_count: 0,
+        }
+    }
+
+    /// Grains drawn in the last update.
+    pub fn grain_count(&self) -> usize {
+        self.grain_count
+    }
+
+    /// Follows a snapshot (and the field, for the debug layers).
+    pub fn update(&mut self, s: &Snapshot, field: Option<&FieldView>, shown: Layers) {
         let rotation = s.pose.rotation.to_rotation_matrix().into_inner();
         let origin = s.pose.position;
         let to_world = |p: Vector3<f64>| rotation * p + origin;
         let pose = Mat4::from_translation(v(origin)) * mat4(&rotation);
         let (n, l) = s.grid;
-        let radius = n as f64 * l / 2.0;
-        let mut objects = Vec::new();
-        // the table, 2 cm below the pan's rest position
-        let mut table =
-            Gm::new(Mesh::new(context, &CpuMesh::square()), material(context, Srgba::new(120, 90, 70, 255), 0.0, 0.8));
-        table.set_transformation(Mat4::from_translation(vec3(0.0, 0.0, -0.1)) * Mat4::from_scale(0.6));
-        objects.push(table);
-        // the bottom (a disc) and the side wall (a cylinder), dark steel
-        let steel = |c| material(context, c, 0.6, 0.4);
-        let mut bottom = Gm::new(Mesh::new(context, &CpuMesh::circle(64)), steel(Srgba::new(70, 72, 78, 255)));
-        bottom.set_transformation(pose * Mat4::from_scale(radius as f32));
-        objects.push(bottom);
-        let mut wall = Gm::new(Mesh::new(context, &CpuMesh::cylinder(64)), steel(Srgba::new(90, 92, 98, 255)));
-        wall.set_transformation(
-            pose * Mat4::from_nonuniform_scale(radius as f32, radius as f32, 0.066)
-                * Mat4::from_angle_y(degrees(-90.0)),
-        );
-        objects.push(wall);
-        let mut handle =
-            Gm::new(Mesh::new(context, &CpuMesh::cube()), material(context, Srgba::new(40, 30, 25, 255), 0.0, 0.9));
-        handle.set_transformation(
-            pose * Mat4::from_translation(vec3(0.0, -(radius as f32) - 0.12, 0.05))
-                * Mat4::from_nonuniform_scale(0.015, 0.12, 0.012),
-        );
-        objects.push(handle);
-        if let Some(rice) = rice_surface(s) {
-            let mut m = Gm::new(Mesh::new(context, &rice), material(context, RICE, 0.0, 0.9));
-            m.set_transformation(pose);
-            objects.push(m);
+        let radius = (n as f64 * l / 2.0) as f32;
+        for p in &mut self.pan {
+            p.object.set_transformation(pose * (p.local)(radius));
         }
-        let grains = grains(s, &to_world).map(|instances| {
-            let mut sphere = CpuMesh::sphere(6);
-            sphere.transform(Mat4::from_nonuniform_scale(1.0, 0.55, 0.55)).ok();
-            Gm::new(InstancedMesh::new(context, &instances, &sphere), material(context, RICE, 0.0, 0.9))
+        self.surface = rice_surface(s).map(|mesh| {
+            let textured = s.texture_offsets.is_some();
+            let m = if textured { self.textured_rice.clone() } else { self.rice.clone() };
+            let mut g = Gm::new(Mesh::new(&self.context, &mesh), m);
+            g.set_transformation(pose);
+            g
         });
-        let camera = Camera::new_perspective(
-            Viewport::new_at_origo(1, 1),
-            vec3(0.0, -0.55, 0.45),
-            vec3(0.0, 0.0, 0.05),
-            vec3(0.0, 0.0, 1.0),
-            degrees(45.0),
-            0.01,
-            10.0,
-        );
-        let lights = (
-            DirectionalLight::new(context, 2.5, Srgba::WHITE, vec3(-0.4, 0.5, -1.0)),
-            AmbientLight::new(context, 0.45, Srgba::WHITE),
-        );
-        Self { camera, objects, grains, lights }
+        let instances = grains(s, &to_world);
+        self.grain_count = instances.as_ref().map_or(0, |i| i.transformations.len());
+        self.grains =
+            instances.map(|i| Gm::new(InstancedMesh::new(&self.context, &i, &self.grain_mesh), self.rice.clone()));
+        let set = layers::build(s, field, shown, &to_world, &rotation);
+        let cube = CpuMesh::cube();
+        self.opaque_layers =
+            set.cubes.map(|i| Gm::new(InstancedMesh::new(&self.context, &i, &cube), self.plain.clone()));
+        self.glass_layers =
+            set.glass.map(|i| Gm::new(InstancedMesh::new(&self.context, &i, &cube), self.glass.clone()));
+        self.ellipsoid = set.ellipsoid.map(|m| {
+            let mut g = Gm::new(Mesh::new(&self.context, &CpuMesh::sphere(24)), self.glass.clone());
+            g.set_transformation(m);
+            g
+        });
     }
 
-    /// Draws into a render target of the given size.
-    pub fn draw(mut self, target: &RenderTarget<'_>, width: u32, height: u32) {
-        self.camera.set_viewport(Viewport::new_at_origo(width, height));
+    /// Draws into a render target with a camera.
+    pub fn draw(&self, target: &RenderTarget<'_>, camera: &Camera) {
         let lights: [&dyn three_d::Light; 2] = [&self.lights.0, &self.lights.1];
         target.clear(ClearState::color_and_depth(0.82, 0.86, 0.9, 1.0, 1.0));
-        for o in &self.objects {
-            target.render(&self.camera, o, &lights);
+        target.render(camera, &self.table, &lights);
+        for p in &self.pan {
+            target.render(camera, &p.object, &lights);
         }
-        if let Some(g) = &self.grains {
-            target.render(&self.camera, g, &lights);
+        if let Some(o) = &self.surface {
+            target.render(camera, o, &lights);
+        }
+        for g in [&self.grains, &self.opaque_layers].into_iter().flatten() {
+            target.render(camera, g, &lights);
+        }
+        // translucent last, so what is behind shows through
+        if let Some(g) = &self.glass_layers {
+            target.render(camera, g, &lights);
+        }
+        if let Some(e) = &self.ellipsoid {
+            target.render(camera, e, &lights);
         }
     }
 }
 
-fn mat4(r: &nalgebra::Matrix3<f64>) -> Mat4 {
+/// Converts a rotation matrix.
+pub fn mat4(r: &nalgebra::Matrix3<f64>) -> Mat4 {
     let c = |j: usize| three_d::Vec4::new(r[(0, j)] as f32, r[(1, j)] as f32, r[(2, j)] as f32, 0.0);
     Mat4::from_cols(c(0), c(1), c(2), three_d::Vec4::new(0.0, 0.0, 0.0, 1.0))
 }
 
 /// The inner rice: a surface over the drawn heights, in the pan's frame.
+/// Each quad has its own four vertices, so its texture coordinates carry
+/// its own sliding offset (3.5); normals come from the height gradient, so
+/// the surface still shades smoothly.
 fn rice_surface(s: &Snapshot) -> Option<CpuMesh> {
     let (n, l) = s.grid;
     let h = &s.drawn_heights;
-    if !h.iter().any(|&x| x > 0.0) {
+    if n < 2 || !h.iter().any(|&x| x > 0.0) {
         return None;
     }
-    let half = (n as f32 - 1.0) / 2.0;
-    let positions: Vec<Vec3> = (0..n * n)
-        .map(|c| vec3(((c % n) as f32 - half) * l as f32, ((c / n) as f32 - half) * l as f32, h[c] as f32 + 0.0005))
-        .collect();
-    let mut indices = Vec::new();
-    for j in 0..n.saturating_sub(1) {
+    let half = (n as f64 - 1.0) / 2.0;
+    let xy = |c: usize| Vector2::new(((c % n) as f64 - half) * l, ((c / n) as f64 - half) * l);
+    let normal = |c: usize| {
+        let (i, j) = (c % n, c / n);
+        let at = |i: usize, j: usize| h[j * n + i];
+        let dx = (at((i + 1).min(n - 1), j) - at(i.saturating_sub(1), j)) / (2.0 * l);
+        let dy = (at(i, (j + 1).min(n - 1)) - at(i, j.saturating_sub(1))) / (2.0 * l);
+        vec3(-dx as f32, -dy as f32, 1.0)
+    };
+    let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::<Vec2>::new(), Vec::new());
+    for j in 0..n - 1 {
         for i in 0..n - 1 {
-            let (a, b, c, d) = (j * n + i, j * n + i + 1, (j + 1) * n + i, (j + 1) * n + i + 1);
+            let corners = [j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i];
             // a quad over the bottom where any corner holds rice
-            if [a, b, c, d].iter().all(|&k| s.inside[k]) && [a, b, c, d].iter().any(|&k| h[k] > 0.0) {
-                indices.extend([a as u32, b as u32, d as u32, a as u32, d as u32, c as u32]);
+            if !corners.iter().all(|&k| s.inside[k]) || !corners.iter().any(|&k| h[k] > 0.0) {
+                continue;
             }
+            let offset = s.texture_offsets.as_ref().and_then(|o| o.get(j * (n - 1) + i)).copied().unwrap_or_default();
+            let base = positions.len() as u32;
+            for &k in &corners {
+                let p = xy(k);
+                positions.push(vec3(p.x as f32, p.y as f32, h[k] as f32 + 0.0005));
+                normals.push(normal(k));
+                let uv = (p - offset) / TILE;
+                uvs.push(vec2(uv.x as f32, uv.y as f32));
+            }
+            indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
         }
     }
-    let mut mesh =
-        CpuMesh { positions: Positions::F32(positions), indices: Indices::U32(indices), ..Default::default() };
-    mesh.compute_normals();
-    Some(mesh)
+    if indices.is_empty() {
+        return None;
+    }
+    Some(CpuMesh {
+        positions: Positions::F32(positions),
+        normals: Some(normals),
+        uvs: Some(uvs),
+        indices: Indices::U32(indices),
+        ..Default::default()
+    })
 }
 
 /// Grain instances: field cells by drawn volume, particles as clumps.
 fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Option<Instances> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.step);
     let (_, l) = s.grid;
-    let grain = 0.004f64;
     let mut transformations = Vec::new();
-    let mut put = |p: Vector3<f64>, scale: f64, rng: &mut rand_chacha::ChaCha8Rng| {
+    let mut put = |p: Vector3<f64>, rng: &mut rand_chacha::ChaCha8Rng| {
         let yaw = rng.random::<f32>() * std::f32::consts::TAU;
+        let tilt = (rng.random::<f32>() - 0.5) * 1.2;
         transformations.push(
-            Mat4::from_translation(v(p)) * Mat4::from_angle_z(three_d::radians(yaw)) * Mat4::from_scale(scale as f32),
+            Mat4::from_translation(v(p))
+                * Mat4::from_angle_z(three_d::radians(yaw))
+                * Mat4::from_angle_y(three_d::radians(tilt))
+                * Mat4::from_scale(GRAIN as f32),
         );
     };
     for &(centre, volume) in &s.field_cells {
@@ -154,7 +281,7 @@ fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Opti
         for _ in 0..count {
             let jitter =
                 Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * l;
-            put(to_world(centre + jitter), grain, &mut rng);
+            put(to_world(centre + jitter), &mut rng);
         }
     }
     for p in &s.particles {
@@ -162,7 +289,7 @@ fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Opti
         for _ in 0..count {
             let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
                 * (2.0 * p.radius);
-            put(Point3::from(p.position + d).coords, grain, &mut rng);
+            put(Point3::from(p.position + d).coords, &mut rng);
         }
     }
     (!transformations.is_empty()).then(|| Instances { transformations, ..Default::default() })

@@ -5,6 +5,11 @@
 //! one is enough) gives a surfaceless OpenGL context that three-d draws into.
 
 pub mod draw;
+pub mod layers;
+pub mod live;
+pub mod overlay;
+pub mod texture;
+pub mod window;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -13,6 +18,17 @@ use anyhow::{Context as _, Result, anyhow};
 use three_d::{Context, DepthTexture2D, Interpolation, RenderTarget, Texture2D, Wrapping};
 
 use crate::sim::Snapshot;
+
+/// What one offscreen frame shows.
+#[derive(Clone, Copy)]
+pub struct Shown<'a> {
+    /// The simulator's snapshot.
+    pub snapshot: &'a Snapshot,
+    /// The probability field, for the debug layers.
+    pub field: Option<&'a crate::sim::FieldView>,
+    /// The debug layers drawn.
+    pub layers: layers::Layers,
+}
 
 /// An OpenGL context with no window.
 pub struct Offscreen {
@@ -60,8 +76,8 @@ impl Offscreen {
     }
 
     /// Draws a snapshot into `width × height` RGBA pixels.
-    pub fn render(&self, snapshot: &Snapshot, width: u32, height: u32) -> Vec<[u8; 4]> {
-        let scene = draw::Scene::new(&self.context, snapshot);
+    pub fn render(&self, drawing: &mut draw::Drawing, frame: Shown<'_>, width: u32, height: u32) -> Vec<[u8; 4]> {
+        drawing.update(frame.snapshot, frame.field, frame.layers);
         let color = Texture2D::new_empty::<[u8; 4]>(
             &self.context,
             width,
@@ -75,7 +91,7 @@ impl Offscreen {
         let depth =
             DepthTexture2D::new::<f32>(&self.context, width, height, Wrapping::ClampToEdge, Wrapping::ClampToEdge);
         let target = RenderTarget::new(color.as_color_target(None), depth.as_depth_target());
-        scene.draw(&target, width, height);
+        drawing.draw(&target, &draw::default_camera(width, height));
         target.read_color()
     }
 }
@@ -102,26 +118,29 @@ pub struct RenderOptions {
     pub width: u32,
     /// Image height.
     pub height: u32,
+    /// Debug layers to draw.
+    pub layers: layers::Layers,
 }
 
 /// Replays `path` headless and writes PNG frames into `out`; returns their paths.
 pub fn render_recording(path: &Path, out: &Path, opts: &RenderOptions) -> Result<Vec<std::path::PathBuf>> {
     let rec = crate::recording::read(path)?;
-    let scene = crate::replay::scene_for(&rec, None, path)?;
+    let prepared = crate::replay::Prepared::new(&rec, path, &crate::replay::ReplayOptions::default(), true)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let offscreen = Offscreen::new()?;
-    let fusion = scene.fusion.clone();
-    let sim = crate::sim::Simulator::new(scene, rec.header.seed)?;
-    let bias = rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias);
-    let mut pipeline = crate::runtime::Pipeline::new(sim, fusion, bias);
-    let (samples, _) = crate::recording::decode_samples(&rec);
+    let mut drawing = draw::Drawing::new(&offscreen.context);
+    let mut pipeline = prepared.pipeline()?;
+    let samples = &prepared.samples;
     let step = 1.0 / opts.fps.max(1e-3);
     let mut next = opts.at.unwrap_or(0.0);
     let mut written = Vec::new();
-    for s in &samples {
+    for s in samples {
         pipeline.push(s, &mut |_| {});
         while pipeline.sim().time() >= next && (opts.at.is_none() || written.is_empty()) {
-            let pixels = offscreen.render(&pipeline.sim().snapshot(), opts.width, opts.height);
+            let snapshot = pipeline.sim().snapshot();
+            let field = if opts.layers.need_field() { pipeline.sim().field_view() } else { None };
+            let shown = Shown { snapshot: &snapshot, field: field.as_ref(), layers: opts.layers };
+            let pixels = offscreen.render(&mut drawing, shown, opts.width, opts.height);
             let file = out.join(format!("frame_{:05}.png", written.len()));
             write_png(&file, opts.width, opts.height, &pixels)?;
             written.push(file);

@@ -1,0 +1,180 @@
+//! The window viewer under a virtual X display (`xvfb-run`, Mesa's software
+//! OpenGL): `replay` and `play --emulate` open a window, run, and a
+//! screenshot of it shows the scene; with no display, `replay` and the
+//! default job fall back to headless and `play` says why it cannot open.
+//! Skipped with a printed reason where `xvfb-run` is missing, unless
+//! `CHAHAN_REQUIRE_XVFB` is set (CI sets it: there the test must run).
+#![cfg(feature = "viewer")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_chahan");
+
+fn xvfb_run() -> Option<PathBuf> {
+    let found = std::env::var_os("PATH")
+        .into_iter()
+        .flat_map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+        .map(|d| d.join("xvfb-run"))
+        .find(|p| p.is_file());
+    if found.is_none() {
+        assert!(
+            std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(),
+            "CHAHAN_REQUIRE_XVFB is set but xvfb-run is missing"
+        );
+        println!("skipped: no xvfb-run (install the xvfb and xauth packages)");
+    }
+    found
+}
+
+fn under_xvfb(xvfb: &Path, args: &[&str]) -> Output {
+    Command::new(xvfb)
+        .args(["-a", "-s", "-screen 0 1024x768x24", BIN])
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn headless(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn read_png(path: &Path) -> (usize, usize, Vec<[u8; 4]>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    (info.width as usize, info.height as usize, buf.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
+}
+
+fn share(pixels: &[[u8; 4]], f: impl Fn(&[u8; 4]) -> bool) -> f64 {
+    pixels.iter().filter(|p| f(p)).count() as f64 / pixels.len() as f64
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("chahan-window-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+#[test]
+fn replay_opens_a_window_and_its_screenshot_shows_the_scene() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let shot = tmp("replay.png");
+    let out = under_xvfb(&xvfb, &["replay", "recordings/tosses.jsonl", "--screenshot", shot.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("replayed recordings/tosses.jsonl"), "{}", text(&out));
+    let (w, h, px) = read_png(&shot);
+    assert!(w >= 640 && h >= 480, "{w}×{h}");
+    let rice = share(&px, |p| p[0] > 200 && p[1] > 185 && p[2] > 150 && p[2] < 240);
+    let steel = share(&px, |p| p[0] < 110 && p[0] > 15 && (i32::from(p[2]) - i32::from(p[0])).abs() < 20);
+    let table = share(&px, |p| p[0] > 130 && p[0] < 190 && p[1] > 90 && p[1] < 140 && p[2] < 110);
+    assert!(rice > 0.05, "the rice shows: {rice}");
+    assert!(steel > 0.05, "the pan shows: {steel}");
+    assert!(table > 0.1, "the table shows: {table}");
+    // the overlay: a dark box with white text at the top left
+    let corner: Vec<[u8; 4]> =
+        (0..100).flat_map(|y| (0..500).map(move |x| (x, y))).map(|(x, y)| px[y * w + x]).collect();
+    assert!(share(&corner, |p| p[0] > 200 && p[1] > 200 && p[2] > 200) > 0.01, "overlay text");
+    assert!(share(&corner, |p| p[0] < 110 && p[1] < 110) > 0.5, "overlay box");
+}
+
+#[test]
+fn play_emulate_is_driven_from_the_window_and_records() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let (shot, rec) = (tmp("play.png"), tmp("play.jsonl"));
+    let out = under_xvfb(
+        &xvfb,
+        &[
+            "play",
+            "--emulate",
+            "--record",
+            rec.to_str().unwrap(),
+            "--screenshot",
+            shot.to_str().unwrap(),
+            "--screenshot-after",
+            "2",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("played"), "{}", text(&out));
+    let (_, _, px) = read_png(&shot);
+    assert!(share(&px, |p| p[0] > 200 && p[1] > 185 && p[2] > 150) > 0.05, "the rice shows");
+    let replayed = headless(&["replay", rec.to_str().unwrap(), "--headless", "--json"]);
+    assert!(replayed.status.success(), "{}", text(&replayed));
+    let summary: serde_json::Value = serde_json::from_slice(&replayed.stdout).unwrap();
+    assert!(summary["samples"].as_u64().unwrap() > 100, "{summary}");
+}
+
+#[test]
+fn without_a_display_replay_falls_back_to_headless_and_play_says_why() {
+    let out = headless(&["replay", "recordings/slide.jsonl"]);
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no display for the viewer"), "{}", text(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("replayed recordings/slide.jsonl"), "{}", text(&out));
+    let out = headless(&[]);
+    assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("replayed"), "{}", text(&out));
+    let out = headless(&["play", "--emulate"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no display") && err.contains("--headless") && err.lines().count() == 1, "{err}");
+}
+
+/// `xdotool`, to drive the window like a user (skipped without it, unless required).
+fn xdotool() -> bool {
+    let found = Command::new("xdotool").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but xdotool is missing");
+        println!("skipped: no xdotool");
+    }
+    found
+}
+
+#[test]
+fn the_mouse_tilts_the_emulated_pan_and_keys_toss_it_and_turn_it_over() {
+    let Some(xvfb) = xvfb_run() else { return };
+    if !xdotool() {
+        return;
+    }
+    let rec = tmp("driven.jsonl");
+    // a user: a toss (T), a drag to the right held 1.5 s, then turning the pan over (F)
+    let script = format!(
+        "{BIN} play --emulate --record {} --seconds 7 & pid=$!; sleep 2.5; xdotool mousemove 512 400; \
+         xdotool key t; sleep 1.2; xdotool mousedown 1; xdotool mousemove 562 400; sleep 0.1; \
+         xdotool mousemove 612 400; sleep 1.5; xdotool mouseup 1; sleep 1; xdotool key f; wait $pid",
+        rec.display()
+    );
+    let out = Command::new(&xvfb)
+        .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out));
+    let decoded = headless(&["decode", rec.to_str().unwrap()]);
+    let accel: Vec<[f64; 3]> = String::from_utf8_lossy(&decoded.stdout)
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            let a = &v["accel"];
+            [0, 1, 2].map(|k| a[k].as_f64().unwrap())
+        })
+        .collect();
+    let max_up = accel.iter().map(|a| a[2]).fold(f64::MIN, f64::max);
+    let min_x = accel.iter().map(|a| a[0]).fold(f64::MAX, f64::min);
+    let last = accel.last().unwrap();
+    assert!(max_up > 2.0, "the toss pushes the remote up: {max_up} g");
+    assert!(min_x < -0.25, "the drag tilts the pan: {min_x} g along x");
+    assert!(last[2] < -0.8, "the pan ends upside down: {last:?}");
+    assert!(text(&out).contains("spilled"), "{}", text(&out));
+}
