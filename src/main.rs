@@ -25,7 +25,8 @@ fn run(cli: Cli) -> Result<()> {
         None => {
             // The demo: the built-in toss recording, in the viewer where there is a display.
             #[cfg(feature = "viewer")]
-            match chahan::viewer::live::replay(replay::demo_prepared()?, 1.0, None, &Default::default()) {
+            let view = chahan::viewer::live::ViewOptions { interrupt: Some(interrupt_flag()?), ..Default::default() };
+            match chahan::viewer::live::replay(replay::demo_prepared()?, 1.0, None, &view) {
                 Ok(summary) => return print_replay(&summary, false),
                 Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
                     eprintln!("chahan: {e}: replaying headless");
@@ -59,7 +60,8 @@ fn run(cli: Cli) -> Result<()> {
                 {
                     let rec = chahan::recording::read(&file)?;
                     let prepared = replay::Prepared::new(&rec, &file, &opts, true)?;
-                    let view = view_options(screenshot, screenshot_after);
+                    let mut view = view_options(screenshot, screenshot_after);
+                    view.interrupt = Some(interrupt_flag()?);
                     match chahan::viewer::live::replay(prepared, speed, opts.trace.clone(), &view) {
                         Ok(summary) => return print_replay(&summary, json),
                         Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
@@ -162,6 +164,7 @@ fn run(cli: Cli) -> Result<()> {
 fn view_options(screenshot: Option<PathBuf>, after_s: f64) -> chahan::viewer::live::ViewOptions {
     chahan::viewer::live::ViewOptions {
         screenshot: screenshot.map(|path| chahan::viewer::window::Screenshot { path, after_s }),
+        interrupt: None,
     }
 }
 
@@ -229,11 +232,16 @@ fn record_options(
 
 /// A flag that Ctrl-C sets (the loops then end cleanly, files flushed).
 fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
-    // (one handler per process: every command that needs it asks once)
+    // (one handler per process: every command that needs it asks once; a
+    // second Ctrl-C, where nothing listened to the first, ends the process)
     let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let f = flag.clone();
-    ctrlc::set_handler(move || f.store(true, std::sync::atomic::Ordering::Relaxed))
-        .context("cannot install the Ctrl-C handler")?;
+    ctrlc::set_handler(move || {
+        if f.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    })
+    .context("cannot install the Ctrl-C handler")?;
     Ok(flag)
 }
 

@@ -308,6 +308,28 @@ mod tests {
     }
 
     #[test]
+    fn the_home_button_makes_the_position_now_the_rest_position() {
+        let run = |home_at: Option<usize>| {
+            let sim = Simulator::new(Scene::default(), 1).unwrap();
+            let mut p = Pipeline::new(sim, FusionParams::default(), None);
+            let mut last = [0.0; 3];
+            for k in 0..300 {
+                // at rest, then 0.3 s pushed up at 0.5 g, then coasting
+                let up = if (200..230).contains(&k) { 1.5 } else { 1.0 };
+                let mut s = Sample::from_values(k as f64 * 0.01, [0.0, 0.0, up], Some([0.0; 3]));
+                if home_at == Some(k) {
+                    s.buttons = wiimote::protocol::buttons::HOME;
+                }
+                p.push(&s, &mut |r| last = r.pos);
+            }
+            last[2]
+        };
+        let (moved, reset) = (run(None), run(Some(240)));
+        assert!(moved > 0.01, "the push moved the pan up: {moved}");
+        assert!(reset.abs() < moved / 4.0, "Home made that the rest position: {reset} vs {moved}");
+    }
+
+    #[test]
     fn the_mapping_depends_on_timestamps_only() {
         let times: Vec<f64> = (0..300).map(|k| k as f64 * 0.0105).collect();
         assert_eq!(run(&times), run(&times));

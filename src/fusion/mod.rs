@@ -251,20 +251,21 @@ struct Rest {
 }
 
 impl Rest {
-    /// Updates and says whether the remote has rested for `rest_time`. A
+    /// Updates (`factor`: the 0.5 s means' low-pass fraction for this step)
+    /// and says whether the remote has rested for `rest_time`. A
     /// slow steady turn also has a small deviation from its own mean, so
     /// the mean must also lie near the bias already learned (within
     /// `rest_gyro_offset`; the first rest may be anywhere within 10 °/s).
     fn update(
         &mut self,
         t: f64,
-        dt: f64,
+        factor: f64,
         gyro: Vector3<f64>,
         accel: Vector3<f64>,
         bias: Option<Vector3<f64>>,
         p: &FusionParams,
     ) -> bool {
-        let k = if self.started { alpha(dt, 0.5) } else { 1.0 };
+        let k = if self.started { factor } else { 1.0 };
         self.started = true;
         self.gyro_mean += (gyro - self.gyro_mean) * k;
         self.accel_mean += (accel - self.accel_mean) * k;

@@ -294,3 +294,30 @@ fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Opti
     }
     (!transformations.is_empty()).then(|| Instances { transformations, ..Default::default() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Scene, Simulator};
+
+    fn uvs(mesh: &CpuMesh) -> Vec<Vec2> {
+        mesh.uvs.clone().unwrap_or_default()
+    }
+
+    #[test]
+    fn each_quad_carries_its_own_texture_offset() {
+        let mut s = Simulator::new(Scene::default(), 1).unwrap().snapshot();
+        let quads = (s.grid.0 - 1) * (s.grid.0 - 1);
+        s.texture_offsets = Some(vec![Vector2::zeros(); quads]);
+        let still = rice_surface(&s).unwrap();
+        s.texture_offsets = Some(vec![Vector2::new(0.01, 0.0); quads]);
+        let slid = rice_surface(&s).unwrap();
+        let (a, b) = (uvs(&still), uvs(&slid));
+        assert_eq!(a.len(), b.len());
+        assert!(!a.is_empty());
+        // the texture moved 1 cm along +x: its coordinates under each vertex moved back
+        for (p, q) in a.iter().zip(&b) {
+            assert!(((p.x - q.x) - (0.01 / TILE) as f32).abs() < 1e-4 && (p.y - q.y).abs() < 1e-6);
+        }
+    }
+}

@@ -31,6 +31,8 @@ impl Drop for EndGuard {
 pub struct ViewOptions {
     /// A screenshot, then close.
     pub screenshot: Option<Screenshot>,
+    /// Set by Ctrl-C: close the window (then the summary is printed).
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// Replays `prepared` in the window at `speed` until the window is closed.
@@ -61,6 +63,7 @@ pub fn replay(
         controls: tx,
         hand: None,
         screenshot: view.screenshot.clone(),
+        interrupt: view.interrupt.clone(),
         size: (1024, 720),
     });
     let summary = sim.join().map_err(|_| anyhow!("the simulation thread failed"))?;
@@ -96,6 +99,7 @@ pub fn play(mut opts: PlayOptions, stop: Arc<AtomicBool>, view: &ViewOptions) ->
         controls: tx,
         hand,
         screenshot: view.screenshot.clone(),
+        interrupt: Some(stop.clone()),
         size: (1024, 720),
     });
     stop.store(true, Ordering::Relaxed);

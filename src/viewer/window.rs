@@ -53,6 +53,8 @@ pub struct WindowOptions {
     pub screenshot: Option<Screenshot>,
     /// Initial size (logical pixels).
     pub size: (u32, u32),
+    /// Set by Ctrl-C: close.
+    pub interrupt: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Whether a display to open a window on is configured.
@@ -201,7 +203,8 @@ impl App {
         if self.handle_events(&mut input.events) {
             return Ok(true);
         }
-        if self.opts.mailbox.ended.load(std::sync::atomic::Ordering::Relaxed) {
+        let interrupted = self.opts.interrupt.as_ref().is_some_and(|i| i.load(std::sync::atomic::Ordering::Relaxed));
+        if interrupted || self.opts.mailbox.ended.load(std::sync::atomic::Ordering::Relaxed) {
             // the simulation thread is done (play over, or it failed): nothing more to show
             return Ok(true);
         }
