@@ -1,6 +1,8 @@
 //! The fusion scored on three bundled BROAD trials as BROAD scores it
 //! (inclination RMSE over moving samples). Reference on these files:
-//! official VQF 2.1.2 gives 0.66° median and 15.6° on trial 18.
+//! official VQF 2.1.2 gives 0.66° median and 15.6° on trial 18; the default
+//! (VQF's core behind chahan's clipping handling) 0.37°, 0.68° and 0.74° on
+//! the three trials here.
 
 use std::path::Path;
 
@@ -53,6 +55,12 @@ fn the_vqf_reference_fails_where_the_accelerometer_clips_and_chahan_does_not() {
     assert!((vqf.rmse_deg - 15.6).abs() < 1.0, "{vqf:?}");
     let ours = run("18_undisturbed_fast_translation_with_breaks_B", &FusionParams::default());
     assert!(ours.rmse_deg * 5.0 < vqf.rmse_deg);
+    // chahan's own filter, with the same clipping handling, too
+    let own = run(
+        "18_undisturbed_fast_translation_with_breaks_B",
+        &FusionParams { filter: Filter::Chahan, ..FusionParams::default() },
+    );
+    assert!(own.rmse_deg * 5.0 < vqf.rmse_deg, "{own:?}");
     // and it is the anchor where nothing clips
     let clean = run("02_undisturbed_slow_rotation_B", &FusionParams { filter: Filter::Vqf, ..FusionParams::default() });
     assert!(clean.rmse_deg < 1.5, "{clean:?}");

@@ -2,22 +2,32 @@
 //! gyro + accelerometer, translation from the accelerometer with gravity
 //! removed).
 //!
-//! **Orientation.** The gyro is integrated exactly (strapdown, `q_gyr ←
-//! q_gyr·Exp(ω dt)`) after subtracting a bias learned whenever the remote
-//! rests (rest detection from both sensors; seeded by the calibration file).
-//! The inclination comes from the accelerometer rotated into the gyro's
-//! frame and low-passed there (time constant [`FusionParams::accel_time_constant`]),
-//! so that linear accelerations, which integrate to a bounded velocity,
-//! average out; `q = q_inc·q_gyr` with `q_inc` the rotation taking the
-//! filtered vector to "up" (the structure of VQF, Laidig & Seel 2023).
+//! **Gyro bias.** Learnt whenever the remote rests (rest detection from both
+//! sensors; seeded by the calibration file): a MotionPlus reads several °/s
+//! off its calibration block's zero, more than a filter's internal bias
+//! estimate (clipped to ±2 °/s in VQF) can absorb.
+//!
+//! **Orientation, the default ([`Filter::ClippedVqf`]).** VQF's core (Laidig &
+//! Seel 2023, the `vqf-rs` port: the accelerometer low-passed in an
+//! almost-inertial frame, Kalman estimation of the remaining bias in motion
+//! and at rest) fed the gyro minus the bias learnt at rest, with chahan's
+//! clipping handling in front of it.
 //!
 //! **Clipping.** The accelerometer saturates at about ±3.4 g. A clipped
 //! sample is not gravity plus the true linear acceleration, and skipping
 //! just it leaves the low-pass with the other half of a velocity change
-//! (the braking after a clipped push), which tilts the estimate. So the
-//! low-pass is frozen from a clipped sample until
+//! (the braking after a clipped push), which tilts the estimate. So no
+//! accelerometer update happens from a clipped sample until
 //! [`FusionParams::clip_recovery`] seconds after the last one (meanwhile
-//! the orientation follows the gyro alone), then continues from what it held.
+//! the orientation follows the gyro alone); then the low-pass continues from
+//! what it held.
+//!
+//! **chahan's own filter ([`Filter::Chahan`]).** The gyro integrated exactly
+//! (strapdown, `q_gyr ← q_gyr·Exp(ω dt)`), the accelerometer rotated into the
+//! gyro's frame and low-passed there with a time constant that lengthens with
+//! the violence of the motion, `q = q_inc·q_gyr` with `q_inc` the rotation
+//! taking the filtered vector to "up" (the structure of VQF without its bias
+//! filter), the same clipping handling; cheaper, less accurate.
 //!
 //! **Translation.** World-frame linear acceleration `a = q·a_body·g − g`,
 //! integrated twice with leaks toward rest (exact exponential decay with time
@@ -35,14 +45,20 @@ use crate::sim::pan::{GRAVITY, PanPose};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Filter {
-    /// Strapdown gyro + low-passed accelerometer inclination + clipping
-    /// recovery + rest-learned bias (the default).
+    /// chahan's own: strapdown gyro + low-passed accelerometer inclination
+    /// + clipping recovery + rest-learned bias.
     Chahan,
     /// A complementary filter (Mahony's proportional feedback from the
     /// accelerometer on unclipped samples near 1 g; the bias learnt at rest,
     /// not by its integral term, which fast motion corrupts): cheaper, far
     /// less accurate under fast motion.
     Cheap,
+    /// The default: VQF's core (the `vqf-rs` port: inclination from a
+    /// low-passed accelerometer in an almost-inertial frame, Kalman bias
+    /// estimation in motion and at rest) fed the gyro minus the bias learnt
+    /// at rest, with chahan's clipping handling: no accelerometer update from
+    /// a clipped sample until `clip_recovery` after the last one.
+    ClippedVqf,
     /// Reference: VQF (Laidig & Seel 2023, the `vqf-rs` port), 6D, fed the
     /// gyro minus a zero-rate taken from the first 0.4 s. For comparison only.
     Vqf,
@@ -59,6 +75,65 @@ struct Reference {
     t0: Option<f64>,
 }
 
+/// VQF's state, for [`Filter::ClippedVqf`], and the input it took before
+/// the bias was first learnt (fed again once it is).
+struct VqfCore {
+    filter: Box<vqf_rs::VQF>,
+    history: Vec<VqfInput>,
+    /// More than [`VqfCore::HISTORY`] samples came before a rest: the history
+    /// is dropped, and the filter takes the learnt bias as a step.
+    overflowed: bool,
+}
+
+/// One sample as VQF takes it: the raw gyro (if integrated) and the
+/// accelerometer (if not frozen by clipping).
+#[derive(Debug, Clone, Copy)]
+struct VqfInput {
+    dt: f64,
+    gyro: Option<Vector3<f64>>,
+    accel: Option<Vector3<f64>>,
+}
+
+impl VqfCore {
+    fn new(dt: f64, p: &FusionParams) -> Self {
+        let params = vqf_rs::Params { tau_acc: p.vqf_tau_acc, ..Default::default() };
+        Self {
+            filter: Box::new(vqf_rs::VQF::new(dt, None, None, Some(params))),
+            history: Vec::new(),
+            overflowed: false,
+        }
+    }
+
+    /// At most about 40 s at 100 Hz are kept.
+    const HISTORY: usize = 4096;
+
+    fn remember(&mut self, input: VqfInput) {
+        if self.history.len() >= Self::HISTORY {
+            self.history = Vec::new();
+            self.overflowed = true;
+        }
+        if !self.overflowed {
+            self.history.push(input);
+        }
+    }
+
+    fn feed(&mut self, input: &VqfInput, bias: Vector3<f64>) {
+        if let Some(w) = input.gyro {
+            let w = w - bias;
+            self.filter.update_gyr_with_ts([w.x, w.y, w.z], input.dt);
+        }
+        if let Some(a) = input.accel {
+            self.filter.update_acc([a.x * GRAVITY, a.y * GRAVITY, a.z * GRAVITY]);
+        }
+    }
+}
+
+impl std::fmt::Debug for VqfCore {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("VqfCore")
+    }
+}
+
 enum ReferenceFilter {
     Vqf(Box<vqf_rs::VQF>),
     Madgwick(Box<ahrs::Madgwick<f64>>),
@@ -69,7 +144,7 @@ impl Reference {
         let filter = match filter {
             Filter::Vqf => ReferenceFilter::Vqf(Box::new(vqf_rs::VQF::new(dt, None, None, None))),
             Filter::Madgwick => ReferenceFilter::Madgwick(Box::new(ahrs::Madgwick::new(dt, 0.1))),
-            Filter::Chahan | Filter::Cheap => return None,
+            Filter::Chahan | Filter::Cheap | Filter::ClippedVqf => return None,
         };
         Some(Self { filter, zero_rate: Vector3::zeros(), rest_samples: Vec::new(), t0: None })
     }
@@ -134,17 +209,38 @@ pub struct FusionParams {
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
     pub max_gap: f64,
-    /// Gain of the cheap filter (1/s). 0.1: mean 1.93°, worst 8.34° on the BROAD
-    /// trials (0.05: 1.81°/9.40°, 0.2: 2.36°/8.51°, 0.4: 3.19°/12.4°).
+    /// Gain of the cheap filter (1/s). 0.1: mean 1.81°, worst 7.60° on the BROAD
+    /// trials (0.05: 1.74°/8.93°, 0.2: 2.19°/7.38°, 0.4: 2.95°/11.5°).
     pub cheap_gain: f64,
     /// Translation: time constant of the leaks back to rest (s). 0.4 s.
     pub translation_time_constant: f64,
+    /// Without a MotionPlus: time constant of the accelerometer low-pass that
+    /// is then the tilt (s). 0.1 s: the pan follows the hand, a shake's
+    /// jitter is smoothed.
+    pub accel_only_time_constant: f64,
+    /// [`Filter::ClippedVqf`]: VQF's accelerometer low-pass time constant
+    /// `τ_acc` (s). 4.5 s: measured best on the BROAD trials (VQF's default
+    /// 3 s: 0.70° mean; 2 s: 0.84°; 4 s: 0.67°; 4.5 s: 0.66°; 6 s: 0.67°).
+    pub vqf_tau_acc: f64,
+}
+
+impl Filter {
+    /// The name in scene files, traces and the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Chahan => "chahan",
+            Self::Cheap => "cheap",
+            Self::ClippedVqf => "clipped_vqf",
+            Self::Vqf => "vqf",
+            Self::Madgwick => "madgwick",
+        }
+    }
 }
 
 impl Default for FusionParams {
     fn default() -> Self {
         Self {
-            filter: Filter::Chahan,
+            filter: Filter::ClippedVqf,
             accel_time_constant: 9.0,
             calm_time_constant: 2.0,
             violent_g: 0.1,
@@ -158,6 +254,8 @@ impl Default for FusionParams {
             max_gap: 0.25,
             cheap_gain: 0.1,
             translation_time_constant: 0.4,
+            accel_only_time_constant: 0.1,
+            vqf_tau_acc: 4.5,
         }
     }
 }
@@ -303,6 +401,7 @@ pub struct Fusion {
     last: Option<FusedPose>,
     rejected: u64,
     reference: Option<Reference>,
+    clipped_vqf: Option<VqfCore>,
     factors: Factors,
 }
 
@@ -333,6 +432,7 @@ impl Fusion {
             last: None,
             rejected: 0,
             reference: None,
+            clipped_vqf: None,
             factors: Factors { dt: f64::NAN, rest: 0.0, keep: 0.0, cheap: 0.0 },
         }
     }
@@ -376,12 +476,17 @@ impl Fusion {
         }
         self.learn_bias(s.t, dt, accel, gyro);
         match self.params.filter {
+            Filter::Chahan | Filter::ClippedVqf if gyro.is_none() => self.update_accel_only(dt, accel),
             Filter::Chahan => self.update_chahan(s.t, dt, accel, gyro),
             Filter::Cheap => self.update_cheap(dt, accel, gyro),
+            Filter::ClippedVqf => self.update_clipped_vqf(s.t, dt, accel, gyro),
             Filter::Vqf | Filter::Madgwick => self.update_reference(s.t, dt, accel, gyro),
         }
-        self.update_translation(dt, accel);
-        let pose = self.pose(s.t);
+        // the orientation once, as a matrix: the translation rotates the
+        // acceleration with it, and "up" is its third row
+        let r = self.orientation().to_rotation_matrix();
+        self.update_translation(dt, accel, &r);
+        let pose = self.pose(s.t, &r);
         self.last = Some(pose);
         Some(pose)
     }
@@ -471,7 +576,6 @@ impl Fusion {
                     2.0 * (q.j * q.k + q.w * q.i),
                     q.w * q.w - q.i * q.i - q.j * q.j + q.k * q.k,
                 );
-                let err = a.cross(&up) / n2.sqrt();
                 if first || gyro.is_none() {
                     if let Some(r) = UnitQuaternion::rotation_between(&up, &a) {
                         self.q_gyr *= r.inverse();
@@ -479,11 +583,12 @@ impl Fusion {
                     return;
                 }
                 // rotate toward the measurement by the fraction 1 − e^{−k·dt} of
-                // the error angle: exact for the linear feedback, stable for any
-                // gain and step (adding `k·err` to the rate diverges at k·dt > 2)
-                let angle = err.norm().min(1.0).asin();
-                if angle > 0.0 && dt > 0.0 {
-                    w += err.normalize() * (angle * fraction / dt);
+                // the error `|a × up| = sin(angle)`: exact for the linear
+                // feedback, stable for any gain and step (adding `k·err` to the
+                // rate diverges at k·dt > 2); sin instead of the angle itself
+                // only slows the correction of errors of tens of degrees
+                if dt > 0.0 {
+                    w += a.cross(&up) * (fraction / (dt * n2.sqrt()));
                 }
             }
         }
@@ -491,6 +596,59 @@ impl Fusion {
             let q = *self.q_gyr.quaternion();
             let dq = q * nalgebra::Quaternion::new(0.0, w.x, w.y, w.z) * (0.5 * dt);
             self.q_gyr = UnitQuaternion::new_normalize(q + dq);
+        }
+    }
+
+    /// A remote without MotionPlus: the tilt is the accelerometer's alone,
+    /// low-passed with [`FusionParams::accel_only_time_constant`] (linear
+    /// accelerations then tilt the pan: nothing can tell them from gravity),
+    /// clipped samples skipped.
+    fn update_accel_only(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
+        // a gyro that comes back starts its filters afresh from here
+        self.clipped_vqf = None;
+        self.q_gyr = UnitQuaternion::identity();
+        let Some(a) = accel.filter(|a| !self.clipped(a)) else { return };
+        let f = match self.filtered {
+            Some(f) if dt > 0.0 => f + (a - f) * alpha(dt, self.params.accel_only_time_constant),
+            _ => a,
+        };
+        self.filtered = Some(f);
+        if let Some(q) = UnitQuaternion::rotation_between(&f, &Vector3::z()) {
+            self.q_inc = q;
+        }
+    }
+
+    fn update_clipped_vqf(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
+        if accel.is_some_and(|a| self.clipped(&a)) {
+            self.frozen_until = t + self.params.clip_recovery;
+        }
+        let input = VqfInput {
+            dt,
+            gyro: gyro.filter(|_| dt > 0.0 && dt <= self.params.max_gap),
+            accel: accel.filter(|_| t >= self.frozen_until),
+        };
+        let bias = self.bias;
+        let core = match self.clipped_vqf.as_mut() {
+            Some(core) => core,
+            None if dt > 0.0 => self.clipped_vqf.insert(VqfCore::new(dt, &self.params)),
+            None => return,
+        };
+        if !self.bias_known {
+            core.remember(input);
+        } else if !core.history.is_empty() {
+            // the bias is known now: what came before is fed again without it,
+            // so the filter starts as if it had been known from the start
+            let history = std::mem::take(&mut core.history);
+            *core = VqfCore::new(history[0].dt.max(dt), &self.params);
+            for h in &history {
+                core.feed(h, bias);
+            }
+        }
+        core.feed(&input, bias);
+        let q = core.filter.quat_6d();
+        if let Some(q) = UnitQuaternion::try_new(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3), 1e-12) {
+            self.q_inc = UnitQuaternion::identity();
+            self.q_gyr = q;
         }
     }
 
@@ -509,13 +667,13 @@ impl Fusion {
         }
     }
 
-    fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>) {
+    fn update_translation(&mut self, dt: f64, accel: Option<Vector3<f64>>, r: &nalgebra::Rotation3<f64>) {
         let tau = self.params.translation_time_constant;
         let keep = self.factors(dt).keep;
         // A clipped reading still points the right way and is a lower bound
         // on the magnitude: far closer to the truth than no acceleration.
         let acc = match accel {
-            Some(a) => self.orientation() * a * GRAVITY - Vector3::new(0.0, 0.0, GRAVITY),
+            Some(a) => r * a * GRAVITY - Vector3::new(0.0, 0.0, GRAVITY),
             None => Vector3::zeros(),
         };
         // exact for a constant acceleration over the step, with both leaks
@@ -524,9 +682,9 @@ impl Fusion {
         self.acceleration = acc;
     }
 
-    fn pose(&self, t: f64) -> FusedPose {
-        let q = self.orientation();
-        let up = q.inverse_transform_vector(&Vector3::z());
+    fn pose(&self, t: f64, r: &nalgebra::Rotation3<f64>) -> FusedPose {
+        let m = r.matrix();
+        let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
         FusedPose {
             t,
             up,
@@ -573,7 +731,7 @@ mod tests {
     #[test]
     fn a_still_remote_is_level_and_learns_its_bias() {
         let bias = [0.05, -0.03, 0.07];
-        for filter in [Filter::Chahan, Filter::Cheap] {
+        for filter in [Filter::ClippedVqf, Filter::Chahan, Filter::Cheap] {
             let mut f = Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
             let mut out = None;
             for k in 0..1000 {
@@ -612,7 +770,7 @@ mod tests {
         let mut f = Fusion::new(FusionParams::default(), None);
         let (s, c) = (20f64.to_radians().sin(), 20f64.to_radians().cos());
         let mut out = None;
-        for k in 0..3000 {
+        for k in 0..50 {
             out = f.update(&sample(k as f64 * 0.01, [-s, 0.0, c], None));
         }
         assert!((out.unwrap().roll() - 20f64.to_radians()).abs() < 0.01);

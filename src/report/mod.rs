@@ -152,7 +152,7 @@ pub fn script_fusion_runs(filters: &[Filter]) -> Result<Vec<ScriptFusionRun>> {
                 max = max.max(e);
             }
             out.push(ScriptFusionRun {
-                filter: format!("{filter:?}").to_lowercase(),
+                filter: filter.name().to_string(),
                 script: script.name.into(),
                 rmse_deg: (e2 / n.max(1) as f64).sqrt(),
                 max_deg: max,
@@ -265,7 +265,7 @@ impl Plan {
             Self {
                 recordings: vec!["tosses"],
                 settings: vec![(21, 240.0), (39, 240.0)],
-                filters: vec![Filter::Chahan],
+                filters: vec![Filter::ClippedVqf],
                 upper_steps: 200,
             }
         } else {
@@ -273,7 +273,7 @@ impl Plan {
             Self {
                 recordings: vec!["tosses", "throw-out", "slide", "flip"],
                 settings,
-                filters: vec![Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
+                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
             }
         }
@@ -594,7 +594,7 @@ pub fn fusion_runs(filters: &[Filter], tick: &mut dyn FnMut()) -> Result<Vec<Fus
         let scores: Vec<_> = loaded.iter().map(|(r, t)| score(r, t, &params)).collect();
         let rmses: Vec<f64> = scores.iter().map(|s| s.rmse_deg).collect();
         out.push(FusionRun {
-            filter: format!("{filter:?}").to_lowercase(),
+            filter: filter.name().to_string(),
             mean_deg: rmses.iter().sum::<f64>() / rmses.len().max(1) as f64,
             worst_deg: rmses.iter().copied().fold(0.0, f64::max),
             ns_per_update: percentile(&scores.iter().map(|s| s.ns_per_update).collect::<Vec<_>>(), 0.5),
