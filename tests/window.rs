@@ -178,3 +178,37 @@ fn the_mouse_tilts_the_emulated_pan_and_keys_toss_it_and_turn_it_over() {
     assert!(last[2] < -0.8, "the pan ends upside down: {last:?}");
     assert!(text(&out).contains("spilled"), "{}", text(&out));
 }
+
+#[test]
+fn the_mouse_orbits_the_camera_and_a_key_shows_a_debug_layer() {
+    let Some(xvfb) = xvfb_run() else { return };
+    if !xdotool() {
+        return;
+    }
+    let shoot = |name: &str, user: &str| {
+        let shot = tmp(name);
+        let script = format!(
+            "{BIN} replay recordings/slide.jsonl --screenshot {} --screenshot-after 1.6 & pid=$!; sleep 0.8; {user} wait $pid",
+            shot.display()
+        );
+        let out = Command::new(&xvfb)
+            .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", text(&out));
+        read_png(&shot).2
+    };
+    let plain = shoot("plain.png", "");
+    let orbited = shoot(
+        "orbited.png",
+        "xdotool mousemove 500 400 mousedown 1; xdotool mousemove 560 390; xdotool mousemove 640 380; xdotool mouseup 1;",
+    );
+    let labels = shoot("labels.png", "xdotool mousemove 500 400 key l;");
+    let differ = |a: &[[u8; 4]], b: &[[u8; 4]]| {
+        a.iter().zip(b).filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 40)).count() as f64 / a.len() as f64
+    };
+    assert!(differ(&plain, &orbited) > 0.1, "the drag turned the camera: {}", differ(&plain, &orbited));
+    let blue = |px: &[[u8; 4]]| share(px, |p| p[2] > 150 && p[0] < 120 && p[1] < 170);
+    assert!(blue(&labels) > blue(&plain) + 0.01, "the L key drew the labels: {} vs {}", blue(&labels), blue(&plain));
+}
