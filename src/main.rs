@@ -25,13 +25,16 @@ fn run(cli: Cli) -> Result<()> {
         None => {
             // The demo: the built-in toss recording, in the viewer where there is a display.
             #[cfg(feature = "viewer")]
-            let view = chahan::viewer::live::ViewOptions { interrupt: Some(interrupt_flag()?), ..Default::default() };
-            match chahan::viewer::live::replay(replay::demo_prepared()?, 1.0, None, &view) {
-                Ok(summary) => return print_replay(&summary, false),
-                Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
-                    eprintln!("chahan: {e}: replaying headless");
+            {
+                let view =
+                    chahan::viewer::live::ViewOptions { interrupt: Some(interrupt_flag()?), ..Default::default() };
+                match chahan::viewer::live::replay(replay::demo_prepared()?, 1.0, None, &view) {
+                    Ok(summary) => return print_replay(&summary, false),
+                    Err(e) if e.downcast_ref::<chahan::viewer::live::NoViewer>().is_some() => {
+                        eprintln!("chahan: {e}: replaying headless");
+                    }
+                    Err(e) => return Err(e),
                 }
-                Err(e) => return Err(e),
             }
             println!("{}", replay::replay_demo(&ReplayOptions::default())?);
             println!("(run `chahan --help` for the commands)");
