@@ -241,6 +241,8 @@ pub struct Snapshot {
     pub t: f64,
     /// The pan's pose.
     pub pose: PanPose,
+    /// The pan's bottom polygon (pan frame, counter-clockwise) and wall height (m).
+    pub pan: (Vec<Vector2<f64>>, f64),
     /// Heightfield cells per side and spacing.
     pub grid: (usize, f64),
     /// Heights (m).
@@ -716,6 +718,7 @@ impl Simulator {
             step: self.steps,
             t: self.time(),
             pose: self.pose,
+            pan: (self.pan.polygon.clone(), self.pan.height),
             grid: (self.inner.n, self.inner.l),
             heights: self.inner.heights.clone(),
             drawn_heights,

@@ -23,9 +23,6 @@ use crate::sim::{FieldView, Snapshot};
 
 const RICE: Srgba = Srgba { r: 240, g: 226, b: 190, a: 255 };
 
-/// Side wall height of the thesis's pan (m).
-const WALL_HEIGHT: f32 = 0.066;
-
 /// A grain's length (m).
 const GRAIN: f64 = 0.004;
 
@@ -49,7 +46,7 @@ pub fn default_camera(width: u32, height: u32) -> Camera {
 /// A piece of the pan with its transformation in the pan's frame.
 struct Part {
     object: Gm<Mesh, PhysicalMaterial>,
-    local: fn(f32) -> Mat4,
+    local: Mat4,
 }
 
 /// Everything drawn, kept between frames.
@@ -57,6 +54,8 @@ pub struct Drawing {
     context: Context,
     table: Gm<Mesh, PhysicalMaterial>,
     pan: Vec<Part>,
+    /// The outline the pan's meshes were built for.
+    pan_shape: (Vec<Vector2<f64>>, f64),
     rice: PhysicalMaterial,
     textured_rice: PhysicalMaterial,
     plain: PhysicalMaterial,
@@ -90,20 +89,6 @@ fn rice_texture() -> CpuTexture {
 impl Drawing {
     /// Materials, texture and static meshes on `context`.
     pub fn new(context: &Context) -> Self {
-        let steel = |c| material(context, c, 0.6, 0.4);
-        let part = |mesh: CpuMesh, m: PhysicalMaterial, local: fn(f32) -> Mat4| Part {
-            object: Gm::new(Mesh::new(context, &mesh), m),
-            local,
-        };
-        let pan = vec![
-            part(CpuMesh::circle(64), steel(Srgba::new(70, 72, 78, 255)), Mat4::from_scale),
-            part(CpuMesh::cylinder(64), steel(Srgba::new(90, 92, 98, 255)), |r| {
-                Mat4::from_nonuniform_scale(r, r, WALL_HEIGHT) * Mat4::from_angle_y(degrees(-90.0))
-            }),
-            part(CpuMesh::cube(), material(context, Srgba::new(40, 30, 25, 255), 0.0, 0.9), |r| {
-                Mat4::from_translation(vec3(0.0, -r - 0.12, 0.05)) * Mat4::from_nonuniform_scale(0.015, 0.12, 0.012)
-            }),
-        ];
         let mut table =
             Gm::new(Mesh::new(context, &CpuMesh::square()), material(context, Srgba::new(120, 90, 70, 255), 0.0, 0.8));
         table.set_transformation(Mat4::from_translation(vec3(0.0, 0.0, -0.1)) * Mat4::from_scale(0.6));
@@ -120,7 +105,8 @@ impl Drawing {
         Self {
             context: context.clone(),
             table,
-            pan,
+            pan: Vec::new(),
+            pan_shape: (Vec::new(), 0.0),
             rice: material(context, RICE, 0.0, 0.9),
             textured_rice,
             plain: material(context, Srgba::WHITE, 0.0, 0.7),
@@ -150,10 +136,12 @@ impl Drawing {
         let origin = s.pose.position;
         let to_world = |p: Vector3<f64>| rotation * p + origin;
         let pose = Mat4::from_translation(v(origin)) * mat4(&rotation);
-        let (n, l) = s.grid;
-        let radius = (n as f64 * l / 2.0) as f32;
+        if self.pan_shape != s.pan {
+            self.pan_shape = s.pan.clone();
+            self.pan = self.pan_parts();
+        }
         for p in &mut self.pan {
-            p.object.set_transformation(pose * (p.local)(radius));
+            p.object.set_transformation(pose * p.local);
         }
         self.surface = rice_surface(s).map(|mesh| {
             let textured = s.texture_offsets.is_some();
@@ -179,6 +167,31 @@ impl Drawing {
         });
     }
 
+    /// The bottom, the side wall and the handle for the pan's outline.
+    fn pan_parts(&self) -> Vec<Part> {
+        let (outline, height) = &self.pan_shape;
+        let c = &self.context;
+        let steel = |colour| material(c, colour, 0.6, 0.4);
+        let (bottom, wall) = pan_meshes(outline, *height);
+        let near = outline.iter().map(|p| p.y).fold(0.0, f64::min) as f32;
+        let handle =
+            Mat4::from_translation(vec3(0.0, near - 0.12, 0.05)) * Mat4::from_nonuniform_scale(0.015, 0.12, 0.012);
+        vec![
+            Part {
+                object: Gm::new(Mesh::new(c, &bottom), steel(Srgba::new(70, 72, 78, 255))),
+                local: Mat4::from_scale(1.0),
+            },
+            Part {
+                object: Gm::new(Mesh::new(c, &wall), steel(Srgba::new(90, 92, 98, 255))),
+                local: Mat4::from_scale(1.0),
+            },
+            Part {
+                object: Gm::new(Mesh::new(c, &CpuMesh::cube()), material(c, Srgba::new(40, 30, 25, 255), 0.0, 0.9)),
+                local: handle,
+            },
+        ]
+    }
+
     /// Draws into a render target with a camera.
     pub fn draw(&self, target: &RenderTarget<'_>, camera: &Camera) {
         let lights: [&dyn three_d::Light; 2] = [&self.lights.0, &self.lights.1];
@@ -201,6 +214,55 @@ impl Drawing {
             target.render(camera, e, &lights);
         }
     }
+}
+
+/// The pan's bottom (a fan over the polygon) and side wall (a quad per
+/// edge, normals pointing away from the centre so it shades round).
+fn pan_meshes(outline: &[Vector2<f64>], height: f64) -> (CpuMesh, CpuMesh) {
+    let n = outline.len() as u32;
+    let p = |v: &Vector2<f64>, z: f64| vec3(v.x as f32, v.y as f32, z as f32);
+    let mut bottom_positions = vec![vec3(0.0, 0.0, 0.0)];
+    bottom_positions.extend(outline.iter().map(|v| p(v, 0.0)));
+    let bottom_indices = (0..n).flat_map(|i| [0, 1 + i, 1 + (i + 1) % n]).collect();
+    let bottom = CpuMesh {
+        normals: Some(vec![vec3(0.0, 0.0, 1.0); bottom_positions.len()]),
+        positions: Positions::F32(bottom_positions),
+        indices: Indices::U32(bottom_indices),
+        ..Default::default()
+    };
+    let (mut positions, mut normals, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..outline.len() {
+        let (a, b) = (&outline[i], &outline[(i + 1) % outline.len()]);
+        let base = positions.len() as u32;
+        positions.extend([p(a, 0.0), p(b, 0.0), p(b, height), p(a, height)]);
+        for v in [a, b, b, a] {
+            let out = v.try_normalize(1e-12).unwrap_or_default();
+            normals.push(vec3(out.x as f32, out.y as f32, 0.0));
+        }
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    let wall = CpuMesh {
+        positions: Positions::F32(positions),
+        normals: Some(normals),
+        indices: Indices::U32(indices),
+        ..Default::default()
+    };
+    (bottom, wall)
+}
+
+/// Where the ray from the pan's centre through `p` leaves the convex
+/// `outline` (a little inside it), or `p` if it is inside.
+fn onto_outline(p: Vector2<f64>, outline: &[Vector2<f64>]) -> Vector2<f64> {
+    let mut t = 1.0f64;
+    for i in 0..outline.len() {
+        let (a, b) = (outline[i], outline[(i + 1) % outline.len()]);
+        let normal = Vector2::new(b.y - a.y, a.x - b.x); // outward for a counter-clockwise polygon
+        let towards = normal.dot(&p);
+        if towards > 0.0 {
+            t = t.min(0.995 * normal.dot(&a) / towards);
+        }
+    }
+    p * t.max(0.0)
 }
 
 /// Converts a rotation matrix.
@@ -229,18 +291,23 @@ fn rice_surface(s: &Snapshot) -> Option<CpuMesh> {
         vec3(-dx as f32, -dy as f32, 1.0)
     };
     let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::<Vec2>::new(), Vec::new());
+    let outline = &s.pan.0;
     for j in 0..n - 1 {
         for i in 0..n - 1 {
             let corners = [j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i];
-            // a quad over the bottom where any corner holds rice
-            if !corners.iter().all(|&k| s.inside[k]) || !corners.iter().any(|&k| h[k] > 0.0) {
+            // a quad over the bottom where any corner holds rice; corners
+            // outside the bottom are moved onto its rim, at the height of
+            // the corners inside, so the surface ends along the wall
+            let inside: Vec<usize> = corners.iter().copied().filter(|&k| s.inside[k]).collect();
+            if inside.is_empty() || !corners.iter().any(|&k| h[k] > 0.0) {
                 continue;
             }
+            let rim_height = inside.iter().map(|&k| h[k]).sum::<f64>() / inside.len() as f64;
             let offset = s.texture_offsets.as_ref().and_then(|o| o.get(j * (n - 1) + i)).copied().unwrap_or_default();
             let base = positions.len() as u32;
             for &k in &corners {
-                let p = xy(k);
-                positions.push(vec3(p.x as f32, p.y as f32, h[k] as f32 + 0.0005));
+                let (p, height) = if s.inside[k] { (xy(k), h[k]) } else { (onto_outline(xy(k), outline), rim_height) };
+                positions.push(vec3(p.x as f32, p.y as f32, height as f32 + 0.0005));
                 normals.push(normal(k));
                 let uv = (p - offset) / TILE;
                 uvs.push(vec2(uv.x as f32, uv.y as f32));
@@ -319,5 +386,15 @@ mod tests {
         for (p, q) in a.iter().zip(&b) {
             assert!(((p.x - q.x) - (0.01 / TILE) as f32).abs() < 1e-4 && (p.y - q.y).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn a_square_pan_is_drawn_square_and_the_rice_ends_at_its_wall() {
+        let square = [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)].map(|(x, y)| Vector2::new(x, y));
+        let (bottom, wall) = pan_meshes(&square, 0.05);
+        assert_eq!((bottom.indices.len(), wall.indices.len()), (Some(12), Some(24)));
+        let p = onto_outline(Vector2::new(0.3, 0.0), &square);
+        assert!((p - Vector2::new(0.0995, 0.0)).norm() < 1e-9, "{p}");
+        assert_eq!(onto_outline(Vector2::new(0.05, 0.02), &square), Vector2::new(0.05, 0.02));
     }
 }
