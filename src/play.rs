@@ -240,7 +240,9 @@ fn simulate(
                         p.steps.push(start.elapsed().as_secs_f64() / steps as f64);
                     }
                     status.latency_median_s = Some(recent.median());
-                    p.offer(&pipeline, status.clone(), false);
+                    // every report's result is published at once: the latency is
+                    // report read → snapshot published, with no throttling in between
+                    p.offer(&pipeline, status.clone(), true);
                 }
                 let latency = read_at.elapsed().as_secs_f64();
                 recent.push(latency);

@@ -174,7 +174,7 @@ pub fn markdown(r: &Report) -> String {
     } else {
         let _ = writeln!(
             s,
-            "The `tosses` pan motion with the rice as rapier3d balls of 0.6 cm³ (CCD on), against this model on the same motion (21²/23³ cells).\n"
+            "The `tosses` pan motion with the rice as rapier3d balls of 0.6 cm³ (CCD on), against this model on the same motion (21²/23³ cells, the recording's two servings, at the same step where the report ran it). This model's cost hardly depends on the amount of rice (table 4.2: the field costs the same at two and four servings), so the 4000-grain rows compare with the same figure.\n"
         );
         let _ = writeln!(
             s,
