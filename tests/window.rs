@@ -212,3 +212,19 @@ fn the_mouse_orbits_the_camera_and_a_key_shows_a_debug_layer() {
     let blue = |px: &[[u8; 4]]| share(px, |p| p[2] > 150 && p[0] < 120 && p[1] < 170);
     assert!(blue(&labels) > blue(&plain) + 0.01, "the L key drew the labels: {} vs {}", blue(&labels), blue(&plain));
 }
+
+#[test]
+fn ctrl_c_closes_the_window_and_keeps_the_recording() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let rec = tmp("interrupted.jsonl");
+    let script = format!("{BIN} play --emulate --record {} & p=$!; sleep 2.5; kill -INT $p; wait $p", rec.display());
+    let out = Command::new(&xvfb)
+        .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "exit 0 after Ctrl-C: {}", text(&out));
+    assert!(text(&out).contains("played"), "the summary is printed: {}", text(&out));
+    let replayed = headless(&["replay", rec.to_str().unwrap(), "--headless", "--json"]);
+    assert!(replayed.status.success(), "{}", text(&replayed));
+}
