@@ -48,10 +48,9 @@ pub enum Filter {
     /// chahan's own: strapdown gyro + low-passed accelerometer inclination
     /// + clipping recovery + rest-learned bias.
     Chahan,
-    /// A complementary filter (Mahony's proportional feedback from the
-    /// accelerometer on unclipped samples near 1 g; the bias learnt at rest,
-    /// not by its integral term, which fast motion corrupts): cheaper, far
-    /// less accurate under fast motion.
+    /// A complementary filter on the up direction alone (the gyro turns it,
+    /// unclipped samples near 1 g pull it toward the measured gravity; the
+    /// bias learnt at rest): cheaper, far less accurate under fast motion.
     Cheap,
     /// The default: VQF's core (the `vqf-rs` port: inclination from a
     /// low-passed accelerometer in an almost-inertial frame, Kalman bias
@@ -209,8 +208,9 @@ pub struct FusionParams {
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
     pub max_gap: f64,
-    /// Gain of the cheap filter (1/s). 0.1: mean 1.81°, worst 7.60° on the BROAD
-    /// trials (0.05: 1.74°/8.93°, 0.2: 2.19°/7.38°, 0.4: 2.95°/11.5°).
+    /// Gain of the cheap filter (1/s). 0.1: mean 1.69°, worst 5.88° on the BROAD
+    /// trials (0.05: 1.53°/6.32°, 0.2: 2.12°/6.68°, 0.4: 2.93°/11.6°); 0.1
+    /// for the smaller worst case.
     pub cheap_gain: f64,
     /// Translation: time constant of the leaks back to rest (s). 0.4 s.
     pub translation_time_constant: f64,
@@ -291,6 +291,17 @@ pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
     (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
 }
 
+/// `u` turned by the rotation `−θ` (a body-frame vector under the body's
+/// rotation `θ = ω·dt`): the exponential's series to third order,
+/// `u − θ×u + ½ θ×(θ×u) − ⅙ θ×(θ×(θ×u))`, off by `|θ|⁴/24` — at 1000 °/s and
+/// 100 Hz about 1e-5 rad a step, where the first-order step is off by 3e-3.
+fn turn(u: Vector3<f64>, theta: Vector3<f64>) -> Vector3<f64> {
+    let c1 = theta.cross(&u);
+    let c2 = theta.cross(&c1);
+    let c3 = theta.cross(&c2);
+    u - c1 + c2 * 0.5 - c3 * (1.0 / 6.0)
+}
+
 /// First-order low-pass coefficient for a step: `1 − e^{−dt/τ}` (exact,
 /// stable for any step). A cache keyed by (dt, τ) was measured slower than
 /// the exponential itself.
@@ -298,21 +309,24 @@ fn alpha(dt: f64, tau: f64) -> f64 {
     if tau <= 0.0 { 1.0 } else { 1.0 - (-dt / tau).exp() }
 }
 
-/// `R_x(pitch)·R_y(roll)` for the up vector `up = R⁻¹ ẑ` (unit), from
-/// half-angle square roots instead of trigonometry.
+/// `R_x(pitch)·R_y(roll)` for the up vector `up = R⁻¹ ẑ` (unit), without
+/// trigonometry. With `up = (−sin r·cos p, sin p, cos r·cos p)` the half
+/// angles are the directions of `(1 + cos p, sin p)` and
+/// `(cos p + up.z, −up.x) = cos p·(1 + cos r, sin r)`, so the quaternion
+/// `(c_p c_r, s_p c_r, c_p s_r, s_p s_r)` (half angles) is their products
+/// under one normalisation: two square roots in a row, not five.
 fn pitch_roll_rotation(up: Vector3<f64>) -> UnitQuaternion<f64> {
     let sp = up.y.clamp(-1.0, 1.0);
     let cp = (1.0 - sp * sp).max(0.0).sqrt();
-    let half = |s: f64, c: f64| {
-        // (sin θ/2, cos θ/2) from (sin θ, cos θ), θ in (−π, π]
-        let (hs, hc) = (((1.0 - c) / 2.0).max(0.0).sqrt(), ((1.0 + c) / 2.0).max(0.0).sqrt());
-        (if s < 0.0 { -hs } else { hs }, hc)
-    };
-    let (sr, cr) = if cp > 1e-12 { (-up.x / cp, up.z / cp) } else { (0.0, 1.0) };
-    let (hp_s, hp_c) = half(sp, cp);
-    let (hr_s, hr_c) = half(sr, cr);
-    // q_x(p)·q_y(r) = (cp·cr, sp·cr, cp·sr, sp·sr) in half angles (w, x, y, z)
-    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(hp_c * hr_c, hp_s * hr_c, hp_c * hr_s, hp_s * hr_s))
+    let (pc, ps) = (1.0 + cp, sp);
+    let (mut rc, mut rs) = (cp + up.z, -up.x);
+    let roll_norm2 = rc * rc + rs * rs;
+    if roll_norm2 < 1e-24 {
+        // upside down (roll π), or pitch ±90° where roll is undefined (take 0)
+        (rc, rs) = if cp > 1e-9 { (0.0, 1.0) } else { (1.0, 0.0) };
+    }
+    let inv = 1.0 / ((pc * pc + ps * ps) * (rc * rc + rs * rs)).sqrt();
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(pc * rc * inv, ps * rc * inv, pc * rs * inv, ps * rs * inv))
 }
 
 /// The decay factors of the fixed time constants for the current step,
@@ -367,10 +381,12 @@ impl Rest {
         self.started = true;
         self.gyro_mean += (gyro - self.gyro_mean) * k;
         self.accel_mean += (accel - self.accel_mean) * k;
-        let offset = bias
-            .map_or(self.gyro_mean.norm() < 10f64.to_radians(), |b| (self.gyro_mean - b).norm() < p.rest_gyro_offset);
+        // (squared norms against squared thresholds: no square roots)
+        let within = |v: Vector3<f64>, limit: f64| v.norm_squared() < limit * limit;
+        let offset =
+            bias.map_or(within(self.gyro_mean, 10f64.to_radians()), |b| within(self.gyro_mean - b, p.rest_gyro_offset));
         let calm =
-            (gyro - self.gyro_mean).norm() < p.rest_gyro && (accel - self.accel_mean).norm() < p.rest_accel && offset;
+            within(gyro - self.gyro_mean, p.rest_gyro) && within(accel - self.accel_mean, p.rest_accel) && offset;
         if !calm {
             self.since = None;
             return false;
@@ -449,7 +465,11 @@ impl Fusion {
 
     /// The orientation, remote → world.
     pub fn orientation(&self) -> UnitQuaternion<f64> {
-        self.q_inc * self.q_gyr
+        match (self.params.filter, self.filtered) {
+            // the cheap filter tracks no yaw: pitch and roll of its up
+            (Filter::Cheap, Some(up)) => pitch_roll_rotation(up),
+            _ => self.q_inc * self.q_gyr,
+        }
     }
 
     /// Sets the current position as the pan's rest position.
@@ -484,9 +504,20 @@ impl Fusion {
         }
         // the orientation once, as a matrix: the translation rotates the
         // acceleration with it, and "up" is its third row
-        let r = self.orientation().to_rotation_matrix();
-        self.update_translation(dt, accel, &r);
-        let pose = self.pose(s.t, &r);
+        let (up, rotation) = match (self.params.filter, self.filtered) {
+            (Filter::Cheap, Some(up)) => (up, pitch_roll_rotation(up)),
+            _ => {
+                let r = self.orientation().to_rotation_matrix();
+                let m = r.matrix();
+                let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+                self.update_translation(dt, accel, &r);
+                (up, pitch_roll_rotation(up))
+            }
+        };
+        if self.params.filter == Filter::Cheap {
+            self.update_translation(dt, accel, &rotation.to_rotation_matrix());
+        }
+        let pose = self.pose(s.t, up, rotation);
         self.last = Some(pose);
         Some(pose)
     }
@@ -557,46 +588,49 @@ impl Fusion {
         }
     }
 
-    /// The cheap filter: proportional feedback of `a_measured × up_predicted`
-    /// on unclipped samples within 0.1 g of 1 g, first-order quaternion
-    /// updates without trigonometry.
+    /// The cheap filter: the world's up seen in the remote's frame, `u`,
+    /// turned by the gyro (`u̇ = −ω × u`) and pulled toward the measured
+    /// gravity direction by the fraction `1 − e^{−k·dt}` on unclipped samples
+    /// within 0.1 g of 1 g (exact for the linear feedback, stable for any
+    /// gain and step). Yaw is never tracked: the pan needs pitch and roll
+    /// only, so three numbers are the whole state.
     fn update_cheap(&mut self, dt: f64, accel: Option<Vector3<f64>>, gyro: Option<Vector3<f64>>) {
         let fraction = self.factors(dt).cheap;
-        let p = &self.params;
-        let mut w = gyro.unwrap_or_else(Vector3::zeros) - self.bias;
-        let first = self.filtered.is_none();
-        if let Some(a) = accel.filter(|a| !self.clipped(a)) {
+        let measured = accel.filter(|a| !self.clipped(a)).and_then(|a| {
             let n2 = a.norm_squared();
-            if first || (0.81..1.21).contains(&n2) {
-                self.filtered = Some(a);
-                let q = self.q_gyr.quaternion();
-                // predicted up in the body frame: third row of R(q)
-                let up = Vector3::new(
-                    2.0 * (q.i * q.k - q.w * q.j),
-                    2.0 * (q.j * q.k + q.w * q.i),
-                    q.w * q.w - q.i * q.i - q.j * q.j + q.k * q.k,
-                );
-                if first || gyro.is_none() {
-                    if let Some(r) = UnitQuaternion::rotation_between(&up, &a) {
-                        self.q_gyr *= r.inverse();
-                    }
-                    return;
-                }
-                // rotate toward the measurement by the fraction 1 − e^{−k·dt} of
-                // the error `|a × up| = sin(angle)`: exact for the linear
-                // feedback, stable for any gain and step (adding `k·err` to the
-                // rate diverges at k·dt > 2); sin instead of the angle itself
-                // only slows the correction of errors of tens of degrees
-                if dt > 0.0 {
-                    w += a.cross(&up) * (fraction / (dt * n2.sqrt()));
-                }
+            // the first and gyro-less samples are normalised; later ones pull
+            // as they are (|a| within 10 % of 1 g only scales the small gain)
+            if self.filtered.is_none() || gyro.is_none() {
+                Some(a * (1.0 / n2.sqrt()))
+            } else {
+                (0.81..1.21).contains(&n2).then_some(a)
             }
+        });
+        let mut u = match (self.filtered, measured) {
+            (Some(u), _) => u,
+            (None, Some(m)) => m,
+            (None, None) => return,
+        };
+        match (gyro, dt > 0.0 && dt <= self.params.max_gap) {
+            (Some(w), true) => u = turn(u, (w - self.bias) * dt),
+            // without a gyro the measurement is the tilt
+            (None, _) => u = measured.unwrap_or(u),
+            _ => {}
         }
-        if dt > 0.0 && dt <= p.max_gap && gyro.is_some() {
-            let q = *self.q_gyr.quaternion();
-            let dq = q * nalgebra::Quaternion::new(0.0, w.x, w.y, w.z) * (0.5 * dt);
-            self.q_gyr = UnitQuaternion::new_normalize(q + dq);
+        if let (Some(m), Some(_)) = (measured, gyro) {
+            u += (m - u) * fraction;
         }
+        // back onto the unit sphere: the steps keep |u| within 1e-3 of 1, where
+        // the first-order correction `u·(3 − |u|²)/2` is exact to 1e-6 and
+        // needs no square root; anything farther is normalised exactly
+        let n2 = u.norm_squared();
+        self.filtered = Some(if (n2 - 1.0).abs() < 1e-2 {
+            u * (1.5 - 0.5 * n2)
+        } else if n2 > 1e-24 {
+            u * (1.0 / n2.sqrt())
+        } else {
+            Vector3::z()
+        });
     }
 
     /// A remote without MotionPlus: the tilt is the accelerometer's alone,
@@ -682,14 +716,12 @@ impl Fusion {
         self.acceleration = acc;
     }
 
-    fn pose(&self, t: f64, r: &nalgebra::Rotation3<f64>) -> FusedPose {
-        let m = r.matrix();
-        let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+    fn pose(&self, t: f64, up: Vector3<f64>, rotation: UnitQuaternion<f64>) -> FusedPose {
         FusedPose {
             t,
             up,
             pose: PanPose {
-                rotation: pitch_roll_rotation(up),
+                rotation,
                 position: self.position,
                 velocity: self.velocity,
                 acceleration: self.acceleration,

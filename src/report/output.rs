@@ -154,7 +154,7 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = 0.1), fed the gyro minus a zero-rate from the first 0.4 s, through the same decoding and scoring. `clipped_vqf` (the default) is VQF's core behind chahan's clipping handling and rest-learnt bias. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): clipped_vqf mean 0.66°, worst 1.53°; chahan 0.78°, 1.81°; cheap 1.81°, 7.60°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°."
+        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = 0.1), fed the gyro minus a zero-rate from the first 0.4 s, through the same decoding and scoring. `clipped_vqf` (the default) is VQF's core behind chahan's clipping handling and rest-learnt bias. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): clipped_vqf mean 0.66°, worst 1.53°; chahan 0.78°, 1.81°; cheap 1.69°, 5.88°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°."
     );
     let _ = writeln!(
         s,
