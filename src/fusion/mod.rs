@@ -468,6 +468,8 @@ impl Fusion {
         match (self.params.filter, self.filtered) {
             // the cheap filter tracks no yaw: pitch and roll of its up
             (Filter::Cheap, Some(up)) => pitch_roll_rotation(up),
+            // these keep the whole orientation in q_gyr
+            (Filter::ClippedVqf | Filter::Vqf | Filter::Madgwick, _) => self.q_gyr,
             _ => self.q_inc * self.q_gyr,
         }
     }
@@ -680,9 +682,11 @@ impl Fusion {
         }
         core.feed(&input, bias);
         let q = core.filter.quat_6d();
-        if let Some(q) = UnitQuaternion::try_new(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3), 1e-12) {
+        let q = nalgebra::Quaternion::new(q.0, q.1, q.2, q.3);
+        // VQF keeps its quaternion normalised: checked, not normalised again
+        if (q.norm_squared() - 1.0).abs() < 1e-9 {
             self.q_inc = UnitQuaternion::identity();
-            self.q_gyr = q;
+            self.q_gyr = UnitQuaternion::new_unchecked(q);
         }
     }
 
