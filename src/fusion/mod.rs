@@ -468,8 +468,10 @@ impl Fusion {
         match (self.params.filter, self.filtered) {
             // the cheap filter tracks no yaw: pitch and roll of its up
             (Filter::Cheap, Some(up)) => pitch_roll_rotation(up),
-            // these keep the whole orientation in q_gyr
-            (Filter::ClippedVqf | Filter::Vqf | Filter::Madgwick, _) => self.q_gyr,
+            // these keep the whole orientation in q_gyr (VQF while it runs:
+            // without a gyro the inclination is q_inc)
+            (Filter::Vqf | Filter::Madgwick, _) => self.q_gyr,
+            (Filter::ClippedVqf, _) if self.clipped_vqf.is_some() => self.q_gyr,
             _ => self.q_inc * self.q_gyr,
         }
     }
