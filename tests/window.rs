@@ -36,6 +36,15 @@ fn under_xvfb(xvfb: &Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// A shell script (the program and a simulated user) under one virtual display.
+fn shell_under_xvfb(xvfb: &Path, script: &str) -> Output {
+    Command::new(xvfb)
+        .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", script])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
 fn headless(args: &[&str]) -> Output {
     Command::new(BIN)
         .args(args)
@@ -155,11 +164,7 @@ fn the_mouse_tilts_the_emulated_pan_and_keys_toss_it_and_turn_it_over() {
          xdotool mousemove 612 400; sleep 1.5; xdotool mouseup 1; sleep 1; xdotool key f; wait $pid",
         rec.display()
     );
-    let out = Command::new(&xvfb)
-        .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let out = shell_under_xvfb(&xvfb, &script);
     assert!(out.status.success(), "{}", text(&out));
     let decoded = headless(&["decode", rec.to_str().unwrap()]);
     let accel: Vec<[f64; 3]> = String::from_utf8_lossy(&decoded.stdout)
@@ -191,11 +196,7 @@ fn the_mouse_orbits_the_camera_and_a_key_shows_a_debug_layer() {
             "{BIN} replay recordings/slide.jsonl --screenshot {} --screenshot-after 1.6 & pid=$!; sleep 0.8; {user} wait $pid",
             shot.display()
         );
-        let out = Command::new(&xvfb)
-            .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap();
+        let out = shell_under_xvfb(&xvfb, &script);
         assert!(out.status.success(), "{}", text(&out));
         read_png(&shot).2
     };
@@ -218,11 +219,7 @@ fn ctrl_c_closes_the_window_and_keeps_the_recording() {
     let Some(xvfb) = xvfb_run() else { return };
     let rec = tmp("interrupted.jsonl");
     let script = format!("{BIN} play --emulate --record {} & p=$!; sleep 2.5; kill -INT $p; wait $p", rec.display());
-    let out = Command::new(&xvfb)
-        .args(["-a", "-s", "-screen 0 1024x768x24", "sh", "-c", &script])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
+    let out = shell_under_xvfb(&xvfb, &script);
     assert!(out.status.success(), "exit 0 after Ctrl-C: {}", text(&out));
     assert!(text(&out).contains("played"), "the summary is printed: {}", text(&out));
     let replayed = headless(&["replay", rec.to_str().unwrap(), "--headless", "--json"]);
