@@ -50,7 +50,8 @@ pub fn lines(status: &Status, frame: &FrameStats, layers: Layers, emulated_hand:
     ));
     let mut remote = format!("MotionPlus {}", if status.motion_plus.is_empty() { "—" } else { &status.motion_plus });
     if let Some(b) = status.battery {
-        remote = format!("battery {:.0} %   {remote}", f64::from(b) / 2.55);
+        // a full set of batteries reads about 0xC8 (200)
+        remote = format!("battery {:.0} %   {remote}", (f64::from(b) / 2.0).min(100.0));
     }
     if let Some(l) = status.latency_median_s {
         remote = format!("latency {:.2} ms (median)   {remote}", l * 1e3);
