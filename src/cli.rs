@@ -15,6 +15,17 @@ pub struct RemoteArgs {
     pub emulate: bool,
 }
 
+/// A picture of the viewer's window (tests and the README's pictures use it).
+#[derive(Debug, Clone, Args)]
+pub struct ScreenshotArgs {
+    /// Save the window as a PNG after --screenshot-after seconds, then close it.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Seconds before the screenshot.
+    #[arg(long, default_value_t = 3.0, requires = "screenshot")]
+    pub screenshot_after: f64,
+}
+
 /// A Wii Remote with MotionPlus as the handle of a virtual frying pan, with
 /// the fried rice simulated in real time.
 #[derive(Debug, Parser)]
@@ -72,12 +83,9 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
-        /// Save the window as a PNG after --screenshot-after seconds, then close it.
-        #[arg(long)]
-        screenshot: Option<PathBuf>,
-        /// Seconds before the screenshot.
-        #[arg(long, default_value_t = 3.0, requires = "screenshot")]
-        screenshot_after: f64,
+        /// A screenshot of the viewer's window.
+        #[command(flatten)]
+        view: ScreenshotArgs,
     },
     /// Replay a recording through decoding, fusion and the simulator.
     Replay {
@@ -104,12 +112,9 @@ pub enum Command {
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,
-        /// Save the window as a PNG after --screenshot-after seconds, then close it.
-        #[arg(long)]
-        screenshot: Option<PathBuf>,
-        /// Seconds before the screenshot.
-        #[arg(long, default_value_t = 3.0, requires = "screenshot")]
-        screenshot_after: f64,
+        /// A screenshot of the viewer's window.
+        #[command(flatten)]
+        view: ScreenshotArgs,
     },
     /// Write a recording of a remote's raw reports (no simulation).
     Record {

@@ -42,18 +42,8 @@ fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Devices) => devices::run(),
         Some(Command::Calibrate { remote: which, out }) => run_calibrate(which.device.as_deref(), which.emulate, out),
-        Some(Command::Replay {
-            file,
-            headless,
-            speed,
-            scene,
-            seed,
-            trace,
-            trace_every,
-            json,
-            screenshot,
-            screenshot_after,
-        }) => {
+        Some(Command::Replay { file, headless, speed, scene, seed, trace, trace_every, json, view }) => {
+            let (screenshot, screenshot_after) = (view.screenshot, view.screenshot_after);
             let opts = ReplayOptions { scene, seed, trace, trace_every };
             if !headless {
                 if !(speed.is_finite() && speed > 0.0) {
@@ -92,9 +82,9 @@ fn run(cli: Cli) -> Result<()> {
             seconds,
             seed,
             json,
-            screenshot,
-            screenshot_after,
+            view,
         }) => {
+            let (screenshot, screenshot_after) = (view.screenshot, view.screenshot_after);
             let stop = interrupt_flag()?;
             let input = record_options(which, script, seconds, seed);
             let opts = chahan::play::PlayOptions { input, record, scene, trace, calibration, viewer: None };
