@@ -18,7 +18,8 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 
 use crate::replay::{Prepared, ReplaySummary};
 use crate::runtime::{Pipeline, TraceRow, TraceWriter};
-use crate::sim::{FieldView, Snapshot, Totals};
+use crate::sim::probability_field::ProbabilityField;
+use crate::sim::{Snapshot, Totals};
 
 /// What the viewer asks of the simulation thread.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,7 +71,7 @@ pub struct Frame {
     /// What to draw.
     pub snapshot: Snapshot,
     /// The probability field, when a debug layer asked for it.
-    pub field: Option<FieldView>,
+    pub field: Option<ProbabilityField>,
     /// What the overlay shows.
     pub status: Status,
 }
@@ -79,7 +80,7 @@ pub struct Frame {
 #[derive(Debug, Default)]
 pub struct Mailbox {
     frame: Mutex<Option<Frame>>,
-    /// The viewer draws a debug layer of the field: publish [`FieldView`]s.
+    /// The viewer draws a debug layer of the field: publish a copy of the field.
     pub want_field: AtomicBool,
     /// The simulation thread has ended (the viewer then closes).
     pub ended: AtomicBool,
@@ -152,7 +153,7 @@ impl<'a> Publisher<'a> {
         status.t = sim.time();
         status.totals = sim.totals();
         status.step_median_s = self.steps.median();
-        let field = if self.mailbox.want_field.load(Ordering::Relaxed) { sim.field_view() } else { None };
+        let field = if self.mailbox.want_field.load(Ordering::Relaxed) { sim.field().cloned() } else { None };
         self.mailbox.publish(Frame { snapshot: sim.snapshot(), field, status });
     }
 }

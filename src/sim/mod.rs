@@ -265,35 +265,6 @@ pub struct Snapshot {
     pub prisms: Vec<Prism>,
 }
 
-/// The probability field as the viewer's debug layers draw it.
-#[derive(Debug, Clone)]
-pub struct FieldView {
-    /// Cells along x, y, z.
-    pub dims: [usize; 3],
-    /// Spacing (m).
-    pub l: f64,
-    /// Centre of cell (0, 0, 0) in the pan frame.
-    pub origin: Vector3<f64>,
-    /// Expectation per cell (3.3).
-    pub e: Vec<f64>,
-    /// Label per cell, 0–3 (3.26).
-    pub labels: Vec<u8>,
-}
-
-impl FieldView {
-    /// The (i, j, k) of a flat index.
-    pub fn ijk(&self, c: usize) -> [usize; 3] {
-        let [nx, ny, _] = self.dims;
-        [c % nx, (c / nx) % ny, c / (nx * ny)]
-    }
-
-    /// Centre of a cell, pan frame.
-    pub fn centre(&self, c: usize) -> Vector3<f64> {
-        let [i, j, k] = self.ijk(c);
-        self.origin + Vector3::new(i as f64, j as f64, k as f64) * self.l
-    }
-}
-
 /// The simulator.
 #[derive(Clone)]
 pub struct Simulator {
@@ -693,15 +664,10 @@ impl Simulator {
         }
     }
 
-    /// The probability field for the debug layers (copied only when asked).
-    pub fn field_view(&self) -> Option<FieldView> {
-        self.field.as_ref().map(|f| FieldView {
-            dims: f.dims,
-            l: f.l,
-            origin: f.origin,
-            e: f.e.clone(),
-            labels: f.labels.clone(),
-        })
+    /// The probability field, for the debug layers (the viewer asks for it
+    /// only while one is shown: it is a copy).
+    pub fn field(&self) -> Option<&ProbabilityField> {
+        self.field.as_ref()
     }
 
     /// What the viewer draws now. Random draws for the drawn heights and

@@ -51,12 +51,6 @@ impl CellBox {
     }
 }
 
-/// The conversion region (index into [`FACES`]) of cell `ijk` in a field
-/// of `dims` cells: the first face it lies on, `None` inside.
-pub fn face_of(ijk: [usize; 3], dims: [usize; 3]) -> Option<usize> {
-    FACES.iter().position(|&(a, high)| if high { ijk[a] + 1 == dims[a] } else { ijk[a] == 0 })
-}
-
 /// The existence probability field.
 #[derive(Debug, Clone)]
 pub struct ProbabilityField {
@@ -145,7 +139,8 @@ impl ProbabilityField {
     /// The conversion region a cell belongs to (the first face of [`FACES`]
     /// it lies on), or `None` for interior cells.
     pub fn region_of(&self, c: usize) -> Option<usize> {
-        face_of(self.ijk(c), self.dims)
+        let ijk = self.ijk(c);
+        FACES.iter().position(|&(a, high)| if high { ijk[a] + 1 == self.dims[a] } else { ijk[a] == 0 })
     }
 
     /// The box of cells holding rice, if any.

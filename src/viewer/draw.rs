@@ -19,7 +19,8 @@ use three_d::{
 
 use super::layers::{self, Layers};
 use super::texture::{TILE, rice_tile};
-use crate::sim::{FieldView, Snapshot};
+use crate::sim::Snapshot;
+use crate::sim::probability_field::ProbabilityField;
 
 const RICE: Srgba = Srgba { r: 240, g: 226, b: 190, a: 255 };
 
@@ -131,7 +132,7 @@ impl Drawing {
     }
 
     /// Follows a snapshot (and the field, for the debug layers).
-    pub fn update(&mut self, s: &Snapshot, field: Option<&FieldView>, shown: Layers) {
+    pub fn update(&mut self, s: &Snapshot, field: Option<&ProbabilityField>, shown: Layers) {
         let rotation = s.pose.rotation.to_rotation_matrix().into_inner();
         let origin = s.pose.position;
         let to_world = |p: Vector3<f64>| rotation * p + origin;

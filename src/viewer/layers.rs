@@ -8,8 +8,8 @@ use nalgebra::{Matrix3, Vector3};
 use three_d::{Instances, Mat4, Srgba, Vec3, vec3};
 
 use super::draw::mat4;
-use crate::sim::probability_field::{face_of, label};
-use crate::sim::{FieldView, Snapshot};
+use crate::sim::Snapshot;
+use crate::sim::probability_field::{ProbabilityField, label};
 
 /// Which debug layers are shown.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -109,7 +109,7 @@ fn v(p: Vector3<f64>) -> Vec3 {
 /// Builds the shown layers for a snapshot (`field`: the probability field, when published).
 pub fn build(
     s: &Snapshot,
-    field: Option<&FieldView>,
+    field: Option<&ProbabilityField>,
     shown: Layers,
     to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>,
     rotation: &Matrix3<f64>,
@@ -164,7 +164,7 @@ pub fn build(
 /// The conversion regions: the field's box as thin edges, and the cells of
 /// its six boundary layers that hold rice (where upper rice turns into
 /// particles), coloured by face (x red, y green, z blue).
-fn regions(f: &FieldView, cubes: &mut Cubes, rot: Mat4, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) {
+fn regions(f: &ProbabilityField, cubes: &mut Cubes, rot: Mat4, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) {
     let size = Vector3::new(f.dims[0] as f64, f.dims[1] as f64, f.dims[2] as f64) * f.l;
     let lo = f.origin - Vector3::repeat(f.l / 2.0);
     let thin = (f.l * 0.08) as f32;
@@ -183,7 +183,7 @@ fn regions(f: &FieldView, cubes: &mut Cubes, rot: Mat4, to_world: &dyn Fn(Vector
     let colours = [(230, 60, 60), (230, 60, 60), (60, 200, 60), (60, 200, 60), (60, 60, 230), (60, 60, 230)];
     let half = f.l as f32 * 0.45;
     for (c, _) in f.e.iter().enumerate().filter(|(_, e)| **e > 0.0) {
-        if let Some(face) = face_of(f.ijk(c), f.dims) {
+        if let Some(face) = f.region_of(c) {
             let (r, g, b) = colours[face];
             cubes.push(v(to_world(f.centre(c))), rot, Vec3::new(half, half, half), Srgba::new(r, g, b, 255));
         }

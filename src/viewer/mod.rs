@@ -25,7 +25,7 @@ pub struct Shown<'a> {
     /// The simulator's snapshot.
     pub snapshot: &'a Snapshot,
     /// The probability field, for the debug layers.
-    pub field: Option<&'a crate::sim::FieldView>,
+    pub field: Option<&'a crate::sim::probability_field::ProbabilityField>,
     /// The debug layers drawn.
     pub layers: layers::Layers,
 }
@@ -138,7 +138,7 @@ pub fn render_recording(path: &Path, out: &Path, opts: &RenderOptions) -> Result
         pipeline.push(s, &mut |_| {});
         while pipeline.sim().time() >= next && (opts.at.is_none() || written.is_empty()) {
             let snapshot = pipeline.sim().snapshot();
-            let field = if opts.layers.need_field() { pipeline.sim().field_view() } else { None };
+            let field = if opts.layers.need_field() { pipeline.sim().field().cloned() } else { None };
             let shown = Shown { snapshot: &snapshot, field: field.as_ref(), layers: opts.layers };
             let pixels = offscreen.render(&mut drawing, shown, opts.width, opts.height);
             let file = out.join(format!("frame_{:05}.png", written.len()));
