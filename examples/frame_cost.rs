@@ -12,15 +12,11 @@ use std::time::Instant;
 
 use chahan::replay::{Prepared, ReplayOptions};
 use chahan::sim::particles::Particle;
+use chahan::stats::median;
 use chahan::viewer::draw::{Drawing, default_camera};
 use chahan::viewer::layers::Layers;
 use nalgebra::Vector3;
 use three_d::{DepthTexture2D, Interpolation, RenderTarget, Texture2D, Wrapping};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 fn main() -> anyhow::Result<()> {
     let target: usize = std::env::args().nth(1).map_or(Ok(15_000), |a| a.parse())?;
@@ -74,8 +70,8 @@ fn main() -> anyhow::Result<()> {
     println!(
         "{} grains at {w}×{h}: build {:.1} ms, draw {:.1} ms (medians of 25 frames; software OpenGL here)",
         drawing.grain_count(),
-        median(build) * 1e3,
-        median(draw) * 1e3
+        median(&build) * 1e3,
+        median(&draw) * 1e3
     );
     Ok(())
 }

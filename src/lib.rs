@@ -1,25 +1,46 @@
 //! chahan: a Wii Remote with MotionPlus as the handle of a virtual frying
 //! pan, with the fried rice in it simulated in real time.
 //!
-//! The data's way through the crate, one module per stage:
-//! `wiimote` (the driver crate) → [`remote`] (opening a real or emulated
-//! remote) → [`calibrate`] (the user's calibration) → … The command line is
-//! in [`cli`].
+//! The data's way through the crate, one module per stage, each importing
+//! only from the stages after it (never back up the line):
+//!
+//! 1. `wiimote` (the driver crate): HID reports → decoded [`wiimote::Sample`]s.
+//! 2. [`remote`]: opening a real remote or the emulated one, and the motions
+//!    that move the emulated one (the scripts, the hand the viewer drives).
+//! 3. [`recording`]: the recording format (raw reports with a header) and
+//!    its decoding through the driver's own decoder.
+//! 4. [`scene`]: a scene file read and validated in one place: the
+//!    simulator's part and the fusion's part.
+//! 5. [`fusion`]: samples → the pan's pose (pitch/roll, translation).
+//! 6. [`sim`]: the thesis's solid-group model, stepping on poses. It imports
+//!    nothing from the rest of the crate.
+//! 7. [`pipeline`]: samples → fusion → fixed simulator steps on the samples'
+//!    own clock, and the per-step trace.
+//! 8. [`replay`]: a recording decoded and run through the pipeline.
+//! 9. [`session`]: the simulation thread's link to a viewer (latest-wins
+//!    mailbox, controls) and a replay paced against the wall clock.
+//! 10. [`viewer`]: draws what it is handed (snapshots), in a window or
+//!     offscreen; it knows no command.
+//!
+//! Beside the line: [`stats`] (medians, percentiles) and [`fonts`] (the
+//! bundled font for the overlay and the report's plots).
+//!
+//! Above them all, [`app`]: the commands (`devices`, `calibrate`, `record`,
+//! `play`, `replay`, `decode`, `render`, `report`); `main.rs` only parses
+//! the command line and dispatches to them.
 
-pub mod calibrate;
-pub mod cli;
-pub mod devices;
-pub mod fusion;
-pub mod hand;
-pub mod play;
-pub mod record;
-pub mod recording;
+#![warn(missing_docs)]
+
+pub mod app;
 pub mod remote;
-pub mod replay;
-pub mod report;
-pub mod runtime;
-pub mod scripts;
-pub mod session;
+pub mod recording;
+pub mod scene;
+pub mod fusion;
 pub mod sim;
+pub mod pipeline;
+pub mod replay;
+pub mod session;
 #[cfg(feature = "viewer")]
 pub mod viewer;
+pub mod stats;
+pub mod fonts;

@@ -1,45 +1,63 @@
-//! `chahan replay` and `chahan decode`: a recording through the same
-//! decoding code as a live remote, then (replay) fusion and simulator.
+//! A recording replayed: decoded by the same code as a live remote, then
+//! run through fusion and simulator (headless here, as fast as possible; a
+//! viewer paces it through [`crate::session`]).
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::recording::{self, Recording};
-use crate::runtime::{Pipeline, Summary, TraceWriter};
-use crate::sim::{Scene, Simulator};
+use crate::pipeline::{Pipeline, Summary, TraceError, TraceWriter};
+use crate::recording::{self, Recording, RecordingError};
+use crate::scene::{SceneFile, SceneFileError};
+use crate::sim::SceneError;
 
-/// A usage error: exit status 2 (a bad scene file, for example).
+/// Why a recording could not be replayed.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-/// Reads a scene file; every problem is one sentence naming the file and key.
-pub fn read_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| UsageError(format!("cannot read the scene file {}: {e}", path.display())))?;
-    let scene: Scene =
-        serde_json::from_str(&text).map_err(|e| UsageError(format!("scene file {}: {e}", path.display())))?;
-    scene.validate().map_err(|e| UsageError(format!("scene file {}: {e}", path.display())))?;
-    Ok(scene)
+pub enum ReplayError {
+    /// The recording could not be read.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// The `--scene` file was refused.
+    #[error(transparent)]
+    SceneFile(#[from] SceneFileError),
+    /// The scene in the recording's header is not a scene.
+    #[error("the scene in the header of {} is not valid: {source}", path.display())]
+    HeaderScene {
+        /// The recording.
+        path: PathBuf,
+        /// What serde said.
+        source: serde_json::Error,
+    },
+    /// A scene (the header's) out of range.
+    #[error("the scene in the header of {} is not valid: {source}", path.display())]
+    HeaderSceneRange {
+        /// The recording.
+        path: PathBuf,
+        /// Which key, and why.
+        source: SceneError,
+    },
+    /// The simulator refused the scene.
+    #[error("the scene: {0}")]
+    Scene(#[from] SceneError),
+    /// The trace could not be written.
+    #[error(transparent)]
+    Trace(#[from] TraceError),
 }
 
 /// The scene a recording replays with: `--scene` if given, else the header's, else the default.
-pub fn scene_for(rec: &Recording, scene_file: Option<&Path>, path: &Path) -> Result<Scene> {
+pub fn scene_for(rec: &Recording, scene_file: Option<&Path>, path: &Path) -> Result<SceneFile, ReplayError> {
     if let Some(f) = scene_file {
-        return read_scene(f);
+        return Ok(SceneFile::read(f)?);
     }
     match &rec.header.scene {
         Some(v) if !v.is_null() => {
-            let scene: Scene = serde_json::from_value(v.clone())
-                .with_context(|| format!("the scene in the header of {} is not valid", path.display()))?;
-            scene.validate().with_context(|| format!("the scene in the header of {} is not valid", path.display()))?;
+            let scene: SceneFile = serde_json::from_value(v.clone())
+                .map_err(|source| ReplayError::HeaderScene { path: path.to_path_buf(), source })?;
+            scene.validate().map_err(|source| ReplayError::HeaderSceneRange { path: path.to_path_buf(), source })?;
             Ok(scene)
         }
-        _ => Ok(Scene::default()),
+        _ => Ok(SceneFile::default()),
     }
 }
 
@@ -79,18 +97,18 @@ pub struct ReplaySummary {
 pub const DEMO: (&str, &str) = ("recordings/tosses.jsonl", include_str!("../recordings/tosses.jsonl"));
 
 /// Replays a recording headless, as fast as possible.
-pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
+pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     replay_recording(&recording::read(path)?, path, opts)
 }
 
 /// Replays the built-in demo recording.
-pub fn replay_demo(opts: &ReplayOptions) -> Result<ReplaySummary> {
+pub fn replay_demo(opts: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     let path = Path::new(DEMO.0);
     replay_recording(&recording::parse(path, DEMO.1)?, path, opts)
 }
 
 /// The built-in demo recording, decoded for a viewer.
-pub fn demo_prepared() -> Result<Prepared> {
+pub fn demo_prepared() -> Result<Prepared, ReplayError> {
     let path = Path::new(DEMO.0);
     Prepared::new(&recording::parse(path, DEMO.1)?, path, &ReplayOptions::default(), true)
 }
@@ -101,7 +119,7 @@ pub struct Prepared {
     /// The recording's name.
     pub path: String,
     /// The scene it runs with.
-    pub scene: Scene,
+    pub scene: SceneFile,
     /// The simulator's seed.
     pub seed: u64,
     /// The gyro bias from the header's user calibration.
@@ -116,9 +134,9 @@ pub struct Prepared {
 
 impl Prepared {
     /// Decodes `rec`; `texture`: compute texture sliding (only a viewer draws it).
-    pub fn new(rec: &Recording, path: &Path, opts: &ReplayOptions, texture: bool) -> Result<Self> {
+    pub fn new(rec: &Recording, path: &Path, opts: &ReplayOptions, texture: bool) -> Result<Self, ReplayError> {
         let mut scene = scene_for(rec, opts.scene.as_deref(), path)?;
-        scene.texture_sliding &= texture;
+        scene.sim.texture_sliding &= texture;
         let (samples, counters) = recording::decode_samples(rec);
         Ok(Self {
             path: path.display().to_string(),
@@ -132,9 +150,8 @@ impl Prepared {
     }
 
     /// A fresh pipeline at the recording's start.
-    pub fn pipeline(&self) -> Result<Pipeline> {
-        let sim = Simulator::new(self.scene.clone(), self.seed)?;
-        Ok(Pipeline::new(sim, self.scene.fusion.clone(), self.bias))
+    pub fn pipeline(&self) -> Result<Pipeline, SceneError> {
+        Pipeline::for_scene(&self.scene, self.seed, self.bias)
     }
 
     /// The summary of a run of it.
@@ -150,7 +167,7 @@ impl Prepared {
     }
 }
 
-fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary> {
+fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Result<ReplaySummary, ReplayError> {
     let prepared = Prepared::new(rec, path, opts, false)?;
     let mut pipeline = prepared.pipeline()?;
     let mut trace = TraceWriter::create(opts.trace.as_deref(), opts.trace_every)?;
@@ -197,29 +214,4 @@ impl std::fmt::Display for ReplaySummary {
         }
         Ok(())
     }
-}
-
-/// One line of `chahan decode`.
-#[derive(Debug, Serialize)]
-struct DecodedLine {
-    t: f64,
-    buttons: u16,
-    accel: Option<[f64; 3]>,
-    gyro: Option<[f64; 3]>,
-    gyro_fast: Option<[bool; 3]>,
-}
-
-/// Prints every decoded data report as JSON Lines.
-pub fn decode(path: &Path, out: &mut dyn Write) -> Result<()> {
-    let rec = recording::read(path)?;
-    for w in &rec.warnings {
-        eprintln!("warning: {w}");
-    }
-    let (samples, _) = recording::decode_samples(&rec);
-    for s in samples {
-        let line = DecodedLine { t: s.t, buttons: s.buttons, accel: s.accel, gyro: s.gyro, gyro_fast: s.gyro_fast };
-        serde_json::to_writer(&mut *out, &line).map_err(std::io::Error::from)?;
-        out.write_all(b"\n")?;
-    }
-    Ok(())
 }

@@ -2,7 +2,7 @@
 
 use std::process::Command;
 
-use chahan::calibrate::{self, Settings};
+use chahan::app::calibrate::{self, Settings};
 use chahan::remote;
 use wiimote::calibration::UserCalibration;
 use wiimote::emulator::{EmulatorConfig, Pacing};

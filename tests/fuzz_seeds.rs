@@ -35,9 +35,9 @@ fn recording(data: &[u8]) {
 }
 
 fn scene(data: &[u8]) {
-    if let Ok(scene) = serde_json::from_slice::<chahan::sim::Scene>(data) {
-        if scene.heightfield_cells <= 40 && scene.field_layers <= 40 {
-            if let Ok(mut sim) = chahan::sim::Simulator::new(scene, 1) {
+    if let Ok(scene) = serde_json::from_slice::<chahan::scene::SceneFile>(data) {
+        if scene.sim.heightfield_cells <= 40 && scene.sim.field_layers <= 40 {
+            if let Ok(mut sim) = chahan::sim::Simulator::new(scene.sim, 1) {
                 sim.step(&chahan::sim::pan::PanPose::default());
             }
         }

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use chahan::viewer::{Offscreen, RenderOptions, render_recording};
+use chahan::app::render::{RenderOptions, render_recording};
+use chahan::viewer::Offscreen;
 
 /// Luminance spread, the share of rice-coloured pixels, and the share of
 /// those whose four neighbours are rice too (high: a surface; low: grains).

@@ -1,5 +1,6 @@
 //! Scene files: JSON that overrides any default, and clear errors.
 
+use chahan::scene::SceneFile;
 use chahan::sim::{Scene, SceneError, Simulator};
 
 #[test]
@@ -67,10 +68,12 @@ fn a_bad_scene_file_is_a_usage_error_naming_the_key() {
 
 #[test]
 fn a_scene_can_choose_the_fusion_filter_and_its_constants() {
-    let s: Scene =
-        serde_json::from_str(r#"{"fusion": {"filter": "cheap", "translation_time_constant": 0.2}}"#).unwrap();
+    let s: SceneFile =
+        serde_json::from_str(r#"{"fusion": {"filter": "cheap", "translation_time_constant": 0.2}, "dt": 0.002}"#)
+            .unwrap();
     assert_eq!(s.fusion.filter, chahan::fusion::Filter::Cheap);
     assert_eq!(s.fusion.translation_time_constant, 0.2);
-    let e = serde_json::from_str::<Scene>(r#"{"fusion": {"filtre": "cheap"}}"#).unwrap_err().to_string();
+    assert_eq!(s.sim.dt, 0.002);
+    let e = serde_json::from_str::<SceneFile>(r#"{"fusion": {"filtre": "cheap"}}"#).unwrap_err().to_string();
     assert!(e.contains("unknown field `filtre`"), "{e}");
 }

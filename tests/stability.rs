@@ -5,7 +5,7 @@
 mod common;
 
 use chahan::fusion::{Filter, Fusion, FusionParams};
-use chahan::runtime::Pipeline;
+use chahan::pipeline::Pipeline;
 use chahan::sim::pan::{GRAVITY, PanPose, pitch_roll};
 use chahan::sim::params::Params;
 use chahan::sim::{Scene, Simulator};

@@ -79,7 +79,8 @@ impl Pan {
 
     /// The thesis's pan: 32.5 cm across, sides 6.6 cm (a 64-gon).
     pub fn thesis() -> Self {
-        Self::circle(0.325, 0.066, 64).unwrap_or_else(|_| unreachable!("constant pan is valid"))
+        Self::circle(THESIS_PAN.diameter, THESIS_PAN.height, THESIS_PAN.sides)
+            .unwrap_or_else(|_| unreachable!("constant pan is valid"))
     }
 
     /// Half the largest extent along x or y (the heightfield covers ±this).
@@ -171,6 +172,19 @@ pub fn pitch_roll(pitch: f64, roll: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::x_axis(), pitch)
         * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
 }
+
+/// The thesis's pan (4.3): its size, and the polygon a round pan is drawn and simulated as.
+pub struct ThesisPan {
+    /// Across (m): 32.5 cm.
+    pub diameter: f64,
+    /// Side wall height (m): 6.6 cm.
+    pub height: f64,
+    /// Corners of the polygon approximating its circle: 64.
+    pub sides: usize,
+}
+
+/// The thesis's pan.
+pub const THESIS_PAN: ThesisPan = ThesisPan { diameter: 0.325, height: 0.066, sides: 64 };
 
 /// Standard gravity (m/s²).
 pub const GRAVITY: f64 = 9.80665;

@@ -5,6 +5,10 @@ use nalgebra::Vector3;
 
 use super::pan::GRAVITY;
 
+/// One grain clump's volume (m³): 0.6 cm³, the outer particle of the
+/// thesis's table 4.2 (and the drawn clump of the viewer).
+pub const GRAIN_VOLUME: f64 = 0.6e-6;
+
 /// One outer particle `Q`: a clump of grains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Particle {

@@ -17,9 +17,11 @@ use three_d::{
     Viewport, Wrapping, degrees, vec2, vec3,
 };
 
+use super::convert::mat4;
 use super::layers::{self, Layers};
 use super::texture::{TILE, rice_tile};
 use crate::sim::Snapshot;
+use crate::sim::particles::GRAIN_VOLUME;
 use crate::sim::probability_field::ProbabilityField;
 
 const RICE: Srgba = Srgba { r: 240, g: 226, b: 190, a: 255 };
@@ -266,12 +268,6 @@ fn onto_outline(p: Vector2<f64>, outline: &[Vector2<f64>]) -> Vector2<f64> {
     p * t.max(0.0)
 }
 
-/// Converts a rotation matrix.
-pub fn mat4(r: &nalgebra::Matrix3<f64>) -> Mat4 {
-    let c = |j: usize| three_d::Vec4::new(r[(0, j)] as f32, r[(1, j)] as f32, r[(2, j)] as f32, 0.0);
-    Mat4::from_cols(c(0), c(1), c(2), three_d::Vec4::new(0.0, 0.0, 0.0, 1.0))
-}
-
 /// The inner rice: a surface over the drawn heights, in the pan's frame.
 /// Each quad has its own four vertices, so its texture coordinates carry
 /// its own sliding offset (3.5); normals come from the height gradient, so
@@ -353,7 +349,7 @@ fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Opti
         }
     }
     for p in &s.particles {
-        let count = ((p.volume / 0.6e-6).ceil() as usize).clamp(1, 12);
+        let count = ((p.volume / GRAIN_VOLUME).ceil() as usize).clamp(1, 12);
         for _ in 0..count {
             let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
                 * (2.0 * p.radius);

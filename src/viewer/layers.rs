@@ -7,7 +7,7 @@
 use nalgebra::{Matrix3, Vector3};
 use three_d::{Instances, Mat4, Srgba, Vec3, vec3};
 
-use super::draw::mat4;
+use super::convert::mat4;
 use crate::sim::Snapshot;
 use crate::sim::probability_field::{ProbabilityField, label};
 

@@ -106,7 +106,7 @@ pub fn rasterise(lines: &[String], width: u32) -> Option<(u32, u32, Vec<[u8; 4]>
         );
     }
     svg += "</svg>";
-    let tree = usvg::Tree::from_str(&svg, &crate::report::output::svg_options()).ok()?;
+    let tree = usvg::Tree::from_str(&svg, &crate::fonts::svg_options()).ok()?;
     let mut pixmap = tiny_skia::Pixmap::new(width, height)?;
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pixmap.as_mut());
     let pixels = pixmap

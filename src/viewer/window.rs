@@ -13,7 +13,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow};
 use crossbeam_channel::Sender;
 use three_d::{
     Camera, ClearState, ColorMaterial, Context, CpuMaterial, CpuTexture, Event, FrameInput, FrameInputGenerator, Gm,
@@ -24,11 +23,12 @@ use winit::event_loop::{ControlFlow, EventLoop};
 use winit::platform::run_return::EventLoopExtRunReturn;
 
 use super::draw::{Drawing, default_camera};
+use super::error::{NoViewer, ViewerError};
 use super::layers::Layers;
-use super::live::NoViewer;
 use super::overlay::{self, FrameStats};
-use crate::hand::HandInput;
-use crate::session::{Control, Frame, Mailbox, RollingMedian};
+use crate::remote::hand::HandInput;
+use crate::session::{Control, Frame, Mailbox};
+use crate::stats::RollingMedian;
 
 /// Take a picture of the window and close it (for tests and CI).
 #[derive(Debug, Clone)]
@@ -65,29 +65,36 @@ pub fn display_available() -> bool {
     ["DISPLAY", "WAYLAND_DISPLAY"].iter().any(|v| std::env::var_os(v).is_some_and(|x| !x.is_empty()))
 }
 
+/// [`NoViewer`] where no display is configured.
+pub fn check_display() -> Result<(), NoViewer> {
+    if display_available() {
+        Ok(())
+    } else {
+        Err(NoViewer("no display for the viewer (neither DISPLAY nor WAYLAND_DISPLAY is set)".into()))
+    }
+}
+
 /// An event loop, or one sentence why not (winit panics where it cannot
 /// connect to the display: caught here, quietly).
-fn event_loop() -> Result<EventLoop<()>> {
-    if !display_available() {
-        return Err(NoViewer("no display for the viewer (neither DISPLAY nor WAYLAND_DISPLAY is set)".into()).into());
-    }
+fn event_loop() -> Result<EventLoop<()>, NoViewer> {
+    check_display()?;
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let made = std::panic::catch_unwind(EventLoop::new);
     std::panic::set_hook(hook);
-    made.map_err(|e| -> anyhow::Error {
+    made.map_err(|e| {
         let why = e
             .downcast_ref::<String>()
             .cloned()
             .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
             .unwrap_or_default();
         let why = if why.is_empty() { String::new() } else { format!(" ({why})") };
-        NoViewer(format!("cannot connect to the display for the viewer{why}")).into()
+        NoViewer(format!("cannot connect to the display for the viewer{why}"))
     })
 }
 
 /// Opens the window and runs it until it is closed or quit; returns then.
-pub fn run(opts: WindowOptions) -> Result<()> {
+pub fn run(opts: WindowOptions) -> Result<(), ViewerError> {
     let mut event_loop = event_loop()?;
     let window = winit::window::WindowBuilder::new()
         .with_title(&opts.title)
@@ -101,7 +108,7 @@ pub fn run(opts: WindowOptions) -> Result<()> {
         .map_err(|e| NoViewer(format!("cannot create an OpenGL context for the viewer ({e})")))?;
     let mut inputs = FrameInputGenerator::from_winit_window(&window);
     let mut app = App::new(&context, opts);
-    let mut failure: Option<anyhow::Error> = None;
+    let mut failure: Option<ViewerError> = None;
     let mut next_frame = Instant::now();
     event_loop.run_return(|event, _, flow| {
         *flow = ControlFlow::WaitUntil(next_frame);
@@ -115,7 +122,7 @@ pub fn run(opts: WindowOptions) -> Result<()> {
                     Ok(true) => *flow = ControlFlow::Exit,
                     Ok(false) => {
                         if let Err(e) = context.swap_buffers() {
-                            failure = Some(anyhow!("the viewer's window failed ({e})"));
+                            failure = Some(ViewerError::graphics("the viewer's window failed", e));
                             *flow = ControlFlow::Exit;
                         }
                     }
@@ -198,7 +205,7 @@ impl App {
     }
 
     /// One frame; true when the window should close.
-    fn frame(&mut self, input: &mut FrameInput) -> Result<bool> {
+    fn frame(&mut self, input: &mut FrameInput) -> Result<bool, ViewerError> {
         let start = Instant::now();
         if self.handle_events(&mut input.events) {
             return Ok(true);

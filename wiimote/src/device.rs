@@ -95,6 +95,7 @@ pub struct RawReport {
 
 /// What the driver tells its user.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Event {
     /// A data report.
     Sample(Sample),

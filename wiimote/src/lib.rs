@@ -27,6 +27,8 @@
 //! assert!((s.accel.unwrap()[2] - 1.0).abs() < 0.05); // face up: +1 g on z
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod calibration;
 pub mod decoder;
 pub mod device;

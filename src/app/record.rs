@@ -12,8 +12,8 @@ use wiimote::transport::hid::DeviceDescription;
 use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
 
 use crate::recording::{self, DeviceId, Header, Writer};
+use crate::remote::scripts;
 use crate::remote::{self, OpenRemote};
-use crate::scripts;
 
 /// The header for a recording of a remote that completed its handshake.
 pub fn header_for(info: &DeviceInfo, product_id: u16, source: &str, seed: u64, notes: Option<String>) -> Header {
@@ -87,7 +87,22 @@ pub struct RecordOptions {
     /// The seed written into the header.
     pub seed: u64,
     /// With `emulate` and no script: the hand the viewer drives.
-    pub hand: Option<std::sync::Arc<crate::hand::HandInput>>,
+    pub hand: Option<std::sync::Arc<crate::remote::hand::HandInput>>,
+}
+
+impl RecordOptions {
+    /// From the command line's remote arguments.
+    pub fn new(remote: super::cli::RemoteArgs, script: Option<String>, seconds: Option<f64>, seed: u64) -> Self {
+        Self { device: remote.device, emulate: remote.emulate, script, seconds, seed, hand: None }
+    }
+}
+
+/// `chahan record FILE`: records until the time is up or Ctrl-C.
+pub fn command(file: &Path, opts: &RecordOptions) -> Result<()> {
+    let stop = super::interrupt_flag()?;
+    let n = record(file, opts, &stop)?;
+    println!("wrote {} ({n} data reports)", file.display());
+    Ok(())
 }
 
 /// Opens the remote a recording or a play asks for.
@@ -114,7 +129,7 @@ pub fn open(
     let open = match (script, &opts.hand) {
         (Some(s), _) => remote::open_emulator(config, s.motion(), pacing, driver)?,
         (None, Some(hand)) => {
-            let hand = crate::hand::Hand::new(hand.clone(), crate::hand::HandParams::default());
+            let hand = crate::remote::hand::Hand::new(hand.clone(), crate::remote::hand::HandParams::default());
             remote::open_emulator(config, hand, pacing, driver)?
         }
         (None, None) => remote::open_emulator(config, wiimote::emulator::motion::still(), pacing, driver)?,

@@ -26,22 +26,11 @@ pub fn write(report: &Report, dir: &Path) -> Result<()> {
 }
 
 /// The font the PNG plots' text is drawn with (bundled: see assets/fonts).
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-
-/// SVG options with the bundled font as the only one (the same text on every machine).
-pub fn svg_options() -> resvg::usvg::Options<'static> {
-    let mut opt = resvg::usvg::Options::default();
-    opt.fontdb_mut().load_font_data(FONT.to_vec());
-    opt.fontdb_mut().set_sans_serif_family("DejaVu Sans");
-    opt.font_family = "DejaVu Sans".into();
-    opt
-}
-
 /// Rasterises an SVG plot to PNG (resvg, with the bundled font).
 pub fn to_png(svg: &Path, png: &Path) -> Result<()> {
     use resvg::{tiny_skia, usvg};
     let text = std::fs::read_to_string(svg).with_context(|| format!("cannot read {}", svg.display()))?;
-    let opt = svg_options();
+    let opt = crate::fonts::svg_options();
     let tree = usvg::Tree::from_str(&text, &opt).map_err(|e| anyhow::anyhow!("{}: {e}", svg.display()))?;
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height()).context("empty plot")?;

@@ -1,10 +1,25 @@
 //! Opening the remote the user asked for: a real one through hidapi, or the
 //! emulated one.
 
-use anyhow::{Context, Result};
 use wiimote::emulator::{Emulator, EmulatorConfig, MotionSource, Pacing};
 use wiimote::transport::hid::HidTransport;
 use wiimote::{Config, Transport, Wiimote};
+
+/// Why a remote could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// None found, no permission, or the HID layer failed.
+    #[error(transparent)]
+    Driver(#[from] wiimote::Error),
+    /// The remote was found but its handshake failed.
+    #[error("the Wii Remote at {path} did not complete its set-up: {source}")]
+    SetUp {
+        /// The remote's HID path.
+        path: String,
+        /// What the driver said.
+        source: wiimote::Error,
+    },
+}
 
 /// A connected remote behind the transport trait, and a name for files.
 pub struct OpenRemote {
@@ -17,12 +32,12 @@ pub struct OpenRemote {
 }
 
 /// Opens a real remote (`path`, or the first one found) and runs the handshake.
-pub fn open_device(path: Option<&str>, config: Config) -> Result<OpenRemote> {
+pub fn open_device(path: Option<&str>, config: Config) -> Result<OpenRemote, OpenError> {
     let transport = HidTransport::open(path)?;
     let desc = transport.description().clone();
     let label = file_label(desc.serial.as_deref().unwrap_or(&desc.path));
     let remote = Wiimote::connect(Box::new(transport) as Box<dyn Transport>, config)
-        .with_context(|| format!("the Wii Remote at {} did not complete its set-up", desc.path))?;
+        .map_err(|source| OpenError::SetUp { path: desc.path.clone(), source })?;
     Ok(OpenRemote { remote, label, product_id: desc.product_id })
 }
 
@@ -32,7 +47,7 @@ pub fn open_emulator(
     motion: impl MotionSource + 'static,
     pacing: Pacing,
     driver: Config,
-) -> Result<OpenRemote> {
+) -> Result<OpenRemote, OpenError> {
     let product_id = config.product_id;
     let emulator = Emulator::new(config, motion).with_pacing(pacing);
     let remote = Wiimote::connect(Box::new(emulator) as Box<dyn Transport>, driver)?;

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use nalgebra::{UnitQuaternion, Vector3};
 use wiimote::emulator::{MotionSample, MotionSource};
 
-use crate::scripts::toss_height;
+use super::scripts::toss_height;
 use crate::sim::pan::pitch_roll;
 
 /// What the user asks of the hand.

@@ -1,12 +1,4 @@
-//! The fixed-step runtime: samples in, fusion and simulator steps out.
-//!
-//! [`Pipeline`] is the whole sample → step mapping as a pure function of
-//! the samples' own timestamps (never the wall clock): step `k` runs at
-//! simulation time `k·dt` after the first sample, with the pose fused from
-//! the latest sample at or before that time. A gap in the input (packet
-//! loss, a Bluetooth dropout) is bridged by holding the last pose, and
-//! reported. So a replay is bit-identical to the live play it recorded, at
-//! any replay speed.
+//! The sample → step mapping (see the module's account in [`crate::pipeline`]).
 
 use std::time::Instant;
 
@@ -14,8 +6,10 @@ use nalgebra::Vector3;
 use serde::Serialize;
 use wiimote::Sample;
 
+use super::trace::TraceRow;
 use crate::fusion::{FusedPose, Fusion, FusionParams};
-use crate::sim::{ConversionCounts, Simulator, StageTimes, Totals};
+use crate::scene::SceneFile;
+use crate::sim::{ConversionCounts, SceneError, Simulator, StageTimes, Totals};
 
 /// Wall times measured around each step and fusion update, when profiling
 /// (outside the simulation: nothing in it reads them).
@@ -27,33 +21,6 @@ pub struct Profile {
     pub stages: Vec<StageTimes>,
     /// Per fusion update (s).
     pub fusion: Vec<f64>,
-}
-
-/// One row of the trace format (see the README): everything per step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TraceRow {
-    /// Simulation time (s).
-    pub t: f64,
-    /// Estimated world up in the remote's frame.
-    pub up: [f64; 3],
-    /// Pitch (rad).
-    pub pitch: f64,
-    /// Roll (rad).
-    pub roll: f64,
-    /// Pan displacement from rest, world frame (m).
-    pub pos: [f64; 3],
-    /// Pan linear acceleration, world frame, gravity removed (m/s²).
-    pub acc: [f64; 3],
-    /// Heightfield volume (m³).
-    pub inner: f64,
-    /// Field volume (m³).
-    pub upper: f64,
-    /// Particle volume (m³).
-    pub outer: f64,
-    /// Spilled volume (m³).
-    pub spilled: f64,
-    /// Centre of mass of the rice in play, world frame (m).
-    pub com: [f64; 3],
 }
 
 /// Gaps between samples longer than this (s) count as dropouts.
@@ -106,6 +73,11 @@ impl Pipeline {
             profile: None,
             home: false,
         }
+    }
+
+    /// A pipeline over a fresh simulator of `scene`'s simulated part, with its fusion.
+    pub fn for_scene(scene: &SceneFile, seed: u64, gyro_bias: Option<[f64; 3]>) -> Result<Self, SceneError> {
+        Ok(Self::new(Simulator::new(scene.sim.clone(), seed)?, scene.fusion.clone(), gyro_bias))
     }
 
     /// Times every step, stage and fusion update from now on.
@@ -170,8 +142,7 @@ impl Pipeline {
         if next >= sample_t - t0 {
             return false;
         }
-        self.sim.step(&pose.pose);
-        on_step(&self.row(&pose));
+        self.step_sim(&pose, on_step);
         true
     }
 
@@ -197,14 +168,19 @@ impl Pipeline {
             if next > t || (!inclusive && next == t) {
                 break;
             }
-            let start = self.profile.as_ref().map(|_| Instant::now());
-            self.sim.step(&pose.pose);
-            if let (Some(p), Some(start)) = (self.profile.as_mut(), start) {
-                p.steps.push(start.elapsed().as_secs_f64());
-                p.stages.push(self.sim.stage_times().unwrap_or_default());
-            }
-            on_step(&self.row(&pose));
+            self.step_sim(&pose, on_step);
         }
+    }
+
+    /// One simulator step at `pose` (timed when profiling), then its row.
+    fn step_sim(&mut self, pose: &FusedPose, on_step: &mut dyn FnMut(&TraceRow)) {
+        let start = self.profile.as_ref().map(|_| Instant::now());
+        self.sim.step(&pose.pose);
+        if let (Some(p), Some(start)) = (self.profile.as_mut(), start) {
+            p.steps.push(start.elapsed().as_secs_f64());
+            p.stages.push(self.sim.stage_times().unwrap_or_default());
+        }
+        on_step(&self.row(pose));
     }
 
     fn row(&self, pose: &FusedPose) -> TraceRow {
@@ -223,57 +199,6 @@ impl Pipeline {
             spilled: totals.spilled,
             com: self.sim.centre_of_mass().map_or([0.0; 3], v),
         }
-    }
-}
-
-/// Writes trace rows (RECORDING.md's trace format), every `every`-th step;
-/// the first write error is kept and reported by [`TraceWriter::finish`].
-pub struct TraceWriter {
-    out: Option<std::io::BufWriter<std::fs::File>>,
-    every: u64,
-    n: u64,
-    failed: Option<std::io::Error>,
-}
-
-impl TraceWriter {
-    /// A writer to `path` (none: rows are dropped).
-    pub fn create(path: Option<&std::path::Path>, every: u64) -> anyhow::Result<Self> {
-        use anyhow::Context as _;
-        let out = match path {
-            Some(p) => Some(std::io::BufWriter::new(
-                std::fs::File::create(p).with_context(|| format!("cannot write the trace {}", p.display()))?,
-            )),
-            None => None,
-        };
-        Ok(Self { out, every: every.max(1), n: 0, failed: None })
-    }
-
-    /// Takes one step's row.
-    pub fn row(&mut self, row: &TraceRow) {
-        use std::io::Write as _;
-        self.n += 1;
-        if (self.n - 1) % self.every != 0 || self.failed.is_some() {
-            return;
-        }
-        if let Some(w) = self.out.as_mut() {
-            let written =
-                serde_json::to_writer(&mut *w, row).map_err(std::io::Error::from).and_then(|()| w.write_all(b"\n"));
-            if let Err(e) = written {
-                self.failed = Some(e);
-            }
-        }
-    }
-
-    /// Flushes; the first error, if any.
-    pub fn finish(self) -> anyhow::Result<()> {
-        use std::io::Write as _;
-        if let Some(e) = self.failed {
-            anyhow::bail!("cannot write the trace: {e}");
-        }
-        if let Some(mut w) = self.out {
-            w.flush().map_err(|e| anyhow::anyhow!("cannot write the trace: {e}"))?;
-        }
-        Ok(())
     }
 }
 

@@ -6,14 +6,17 @@
 //! closure, and the emulated user ([`emulated_user`]) makes the whole flow
 //! runnable without hardware.
 
+use std::path::PathBuf;
 use std::time::Duration;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use nalgebra::{UnitQuaternion, Vector3};
 use wiimote::calibration::{AccelCalibration, MotionPlusCalibration, UserCalibration};
-use wiimote::emulator::{MotionSource, Trajectory};
+use wiimote::emulator::{EmulatorConfig, MotionSource, Pacing, Trajectory};
 use wiimote::protocol::buttons;
 use wiimote::{DeviceInfo, Event, Sample, Transport, Wiimote};
+
+use crate::remote;
 
 /// Timings and stillness thresholds of the procedure.
 #[derive(Debug, Clone)]
@@ -287,6 +290,28 @@ fn missing(r: &[Option<[f64; 3]>; 6]) -> String {
 const FACES_START: f64 = 12.0;
 /// Seconds per face: 0.5 turning, then held; A pressed 0.8 s in.
 const FACE_PERIOD: f64 = 3.0;
+
+/// `chahan calibrate`: opens the remote (or the emulated one with an
+/// emulated user), runs the calibration and writes its file.
+pub fn command(which: &super::cli::RemoteArgs, out: Option<PathBuf>) -> Result<()> {
+    let mut open = if which.emulate {
+        remote::open_emulator(
+            EmulatorConfig::default(),
+            emulated_user(0.0),
+            Pacing::Virtual,
+            wiimote::Config::default(),
+        )?
+    } else {
+        remote::open_device(which.device.as_deref(), wiimote::Config::default())?
+    };
+    let path = out.unwrap_or_else(|| PathBuf::from("calibration").join(format!("{}.json", open.label)));
+    super::record::check_writable(&path)?;
+    let cal = run(&mut open.remote, &open.label, &Settings::default(), &mut |m| println!("{m}"))?;
+    let text = serde_json::to_string_pretty(&cal)?;
+    std::fs::write(&path, text + "\n").with_context(|| format!("cannot write {}", path.display()))?;
+    println!("wrote {}", path.display());
+    Ok(())
+}
 
 /// An emulated user who follows the prompts: the remote lies still face up
 /// (fidgeting until `fidget_until`), then is turned through the six faces in

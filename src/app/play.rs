@@ -17,12 +17,12 @@ use serde::Serialize;
 use wiimote::emulator::Pacing;
 use wiimote::{Event, Sample, Transport, Wiimote};
 
-use crate::record::{self, RecordOptions, check_writable, header_for};
+use crate::app::record::{self, RecordOptions, check_writable, header_for};
+use crate::pipeline::{Pipeline, Summary, TraceWriter};
 use crate::recording::Writer;
-use crate::replay::read_scene;
-use crate::runtime::{Pipeline, Summary, TraceWriter};
-use crate::session::{Control, Next, Publisher, RollingMedian, Status, ViewerLink, next_control};
-use crate::sim::{Scene, Simulator};
+use crate::scene::SceneFile;
+use crate::session::{Control, Next, Publisher, Status, ViewerLink, next_control};
+use crate::stats::{RollingMedian, percentile};
 
 /// What to play with.
 #[derive(Debug, Clone, Default)]
@@ -76,17 +76,80 @@ pub struct PlaySummary {
     pub lost: Option<String>,
 }
 
+/// `chahan play`: in the viewer (`view`: its screenshot arguments), or
+/// headless when `view` is `None`; prints the summary. A lost remote is an
+/// error naming the recording kept so far.
+pub fn command(opts: PlayOptions, view: Option<super::cli::ScreenshotArgs>, json: bool) -> Result<()> {
+    let stop = super::interrupt_flag()?;
+    let summary = match view {
+        None => play(&opts, stop)?,
+        #[cfg(feature = "viewer")]
+        Some(args) => in_window(opts, stop, args)?,
+        #[cfg(not(feature = "viewer"))]
+        Some(_) => {
+            eprintln!("chahan: built without the viewer: playing headless");
+            play(&opts, stop)?
+        }
+    };
+    print(&summary, json)
+}
+
+/// Plays in the window until it is closed, the script ends or the remote is
+/// lost; `play --emulate` without a script lets the mouse and keys drive
+/// the emulated remote. Where no window opens, says to run `--headless`.
+#[cfg(feature = "viewer")]
+fn in_window(mut opts: PlayOptions, stop: Arc<AtomicBool>, args: super::cli::ScreenshotArgs) -> Result<PlaySummary> {
+    use super::window::{Job, ViewOptions};
+    let hand = (opts.input.emulate && opts.input.script.is_none()).then(crate::remote::hand::HandInput::new);
+    opts.input.hand = hand.clone();
+    let view = ViewOptions { interrupt: Some(stop.clone()), ..ViewOptions::from_args(args) };
+    let job = Job { title: "chahan — play".into(), hand, hold_until_shown: false };
+    super::window::in_window(job, &view, move |link| {
+        opts.viewer = Some(link);
+        play(&opts, stop)
+    })
+    .map_err(|e| match e.downcast::<crate::viewer::ViewerError>() {
+        Ok(crate::viewer::ViewerError::NoWindow(why)) => anyhow::anyhow!("{why}; run with --headless"),
+        Ok(other) => other.into(),
+        Err(e) => e,
+    })
+}
+
+/// Prints a play's summary (`json`: one object); a lost remote is the error.
+fn print(summary: &PlaySummary, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string(summary)?);
+    } else {
+        println!(
+            "played {:.2} s ({} steps), latency median {:.2} ms (p99 {:.2} ms); end: inner {:.1} cm³, spilled {:.1} cm³",
+            summary.run.duration_s,
+            summary.run.steps,
+            summary.latency_median_ms,
+            summary.latency_p99_ms,
+            summary.run.end.inner * 1e6,
+            summary.run.end.spilled * 1e6
+        );
+    }
+    match &summary.lost {
+        Some(why) => Err(anyhow::anyhow!(
+            "{why}{}",
+            summary.recording.as_ref().map(|r| format!("; the recording so far is in {r}")).unwrap_or_default()
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Plays until the script ends, Ctrl-C (`stop`), or the remote is lost.
 pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     if let Some(p) = &opts.trace {
         check_writable(p)?;
     }
     let mut scene = match &opts.scene {
-        Some(f) => read_scene(f)?,
-        None => Scene::default(),
+        Some(f) => SceneFile::read(f)?,
+        None => SceneFile::default(),
     };
     // only a viewer draws the texture
-    scene.texture_sliding &= opts.viewer.is_some();
+    scene.sim.texture_sliding &= opts.viewer.is_some();
     // a scripted emulator runs on its own clock, as fast as it can, unless someone watches
     let user = match &opts.calibration {
         Some(p) => Some(read_calibration(p)?),
@@ -106,12 +169,10 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     let (tx, rx) = bounded::<Input>(1024);
     let input_stop = stop.clone();
     let input = thread::spawn(move || input_loop(open.remote, writer, seconds, &input_stop, &tx));
-    let fusion = scene.fusion.clone();
-    let sim = Simulator::new(scene, opts.input.seed)?;
-    let bias = user.as_ref().and_then(|u| u.gyro_bias);
+    let pipeline = Pipeline::for_scene(&scene, opts.input.seed, user.as_ref().and_then(|u| u.gyro_bias))?;
     let source = format!("live: {}", if opts.input.emulate { "emulator" } else { "Wii Remote" });
     let link = opts.viewer.as_ref().map(|l| (l, source));
-    let mut summary = simulate(Pipeline::new(sim, fusion, bias), &rx, opts.trace.as_deref(), link, &stop)?;
+    let mut summary = simulate(pipeline, &rx, opts.trace.as_deref(), link, &stop)?;
     stop.store(true, Ordering::Relaxed);
     let written = input.join().map_err(|_| anyhow::anyhow!("the input thread failed"))?;
     written.context("cannot write the recording")?;
@@ -264,8 +325,6 @@ fn simulate(
         status.ended = Some(lost.clone().unwrap_or_else(|| "play ended".into()));
         p.offer(&pipeline, status, true);
     }
-    latencies.sort_by(f64::total_cmp);
-    let pick =
-        |q: f64| latencies.get(((latencies.len() as f64 - 1.0) * q).round().max(0.0) as usize).copied().unwrap_or(0.0);
-    Ok(PlaySummary { run, latency_median_ms: pick(0.5), latency_p99_ms: pick(0.99), recording: None, lost })
+    let (latency_median_ms, latency_p99_ms) = (percentile(&latencies, 0.5), percentile(&latencies, 0.99));
+    Ok(PlaySummary { run, latency_median_ms, latency_p99_ms, recording: None, lost })
 }

@@ -1,0 +1,109 @@
+//! The fusion filters: on the bundled BROAD trials against their optical
+//! truth, and on the scripted motions against the scripts' own orientation.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use super::plan::root;
+use crate::fusion::score::{read_truth, score};
+use crate::fusion::{Filter, FusionParams};
+use crate::recording::{self, Recording};
+use crate::stats::percentile;
+
+/// One filter setting on the BROAD trials.
+#[derive(Debug, Clone, Serialize)]
+pub struct FusionRun {
+    /// Filter name.
+    pub filter: String,
+    /// Mean of the per-trial RMSE (degrees).
+    pub mean_deg: f64,
+    /// Worst trial RMSE (degrees).
+    pub worst_deg: f64,
+    /// Median cost of an update (ns).
+    pub ns_per_update: f64,
+    /// Trials scored.
+    pub trials: usize,
+}
+
+/// One filter on one scripted motion, scored against the script's own truth.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScriptFusionRun {
+    /// Filter name.
+    pub filter: String,
+    /// Script name.
+    pub script: String,
+    /// Inclination RMSE after the resting start (degrees).
+    pub rmse_deg: f64,
+    /// Largest inclination error (degrees).
+    pub max_deg: f64,
+}
+
+/// Every filter on every scripted motion: the emulated remote (noise, bias,
+/// quantisation, clipping) and the driver feed the fusion live; the truth
+/// is the script's orientation at each sample's time.
+pub fn script_fusion_runs(filters: &[Filter]) -> Result<Vec<ScriptFusionRun>> {
+    use wiimote::emulator::{Emulator, EmulatorConfig};
+    let mut out = Vec::new();
+    for &filter in filters {
+        for script in crate::remote::scripts::SCRIPTS.iter() {
+            let emu = Emulator::new(EmulatorConfig::default(), script.motion());
+            let mut w = wiimote::Wiimote::connect(emu, wiimote::Config::default())?;
+            let mut fusion = crate::fusion::Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
+            let (mut e2, mut n, mut max) = (0.0, 0usize, 0.0f64);
+            while w.now() < script.seconds {
+                let Some(wiimote::Event::Sample(s)) = w.poll(std::time::Duration::from_millis(50))? else { continue };
+                let Some(pose) = fusion.update(&s) else { continue };
+                if s.t < 2.5 {
+                    continue; // the resting start, where the bias is learnt
+                }
+                let truth = script.orientation_at(s.t).inverse_transform_vector(&Vector3::z());
+                let e = pose.up.angle(&truth).to_degrees();
+                e2 += e * e;
+                n += 1;
+                max = max.max(e);
+            }
+            out.push(ScriptFusionRun {
+                filter: filter.name().to_string(),
+                script: script.name.into(),
+                rmse_deg: (e2 / n.max(1) as f64).sqrt(),
+                max_deg: max,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The fusion settings on the bundled BROAD trials.
+pub fn fusion_runs(filters: &[Filter], tick: &mut dyn FnMut()) -> Result<Vec<FusionRun>> {
+    let dir = root().join("tests/data/broad");
+    let mut trials: Vec<PathBuf> = std::fs::read_dir(&dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.to_string_lossy().ends_with(".truth.jsonl"))
+        .collect();
+    trials.sort();
+    let loaded: Vec<(Recording, Vec<crate::fusion::score::TruthRow>)> = trials
+        .iter()
+        .map(|t| {
+            let rec = recording::read(Path::new(&t.to_string_lossy().replace(".truth.jsonl", ".jsonl")))?;
+            Ok((rec, read_truth(t)?))
+        })
+        .collect::<Result<_>>()?;
+    let mut out = Vec::new();
+    for &filter in filters {
+        let params = FusionParams { filter, ..FusionParams::default() };
+        let scores: Vec<_> = loaded.iter().map(|(r, t)| score(r, t, &params)).collect();
+        let rmses: Vec<f64> = scores.iter().map(|s| s.rmse_deg).collect();
+        out.push(FusionRun {
+            filter: filter.name().to_string(),
+            mean_deg: rmses.iter().sum::<f64>() / rmses.len().max(1) as f64,
+            worst_deg: rmses.iter().copied().fold(0.0, f64::max),
+            ns_per_update: percentile(&scores.iter().map(|s| s.ns_per_update).collect::<Vec<_>>(), 0.5),
+            trials: scores.len(),
+        });
+        tick();
+    }
+    Ok(out)
+}

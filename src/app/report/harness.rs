@@ -1,0 +1,99 @@
+//! A recording replayed at one grid and step, timed, with what the
+//! experiments compare: the CoM trajectory, the final heights, the drift.
+
+use anyhow::Result;
+use nalgebra::{Vector2, Vector3};
+
+use crate::fusion::FusionParams;
+use crate::pipeline::{Pipeline, Profile, TraceRow};
+use crate::recording::{self, Recording};
+use crate::sim::{Scene, Simulator};
+
+/// One replay's measurements.
+pub struct Replayed {
+    pub com: Vec<Vector3<f64>>,
+    pub heights: Vec<f64>,
+    pub grid: (usize, f64),
+    pub spilled: f64,
+    pub drift: f64,
+    pub profile: Profile,
+    pub sim_seconds: f64,
+    pub rows: Vec<(f64, f64, Vector3<f64>)>,
+    pub air: Vec<bool>,
+}
+
+/// Replays `rec` with `n²` heightfield cells and `dt`, timed.
+pub fn replay(rec: &Recording, n: usize, dt: f64) -> Result<Replayed> {
+    let scene = Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() };
+    let total = scene.rice_volume;
+    let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
+    pipeline.set_profiling();
+    let (samples, _) = recording::decode_samples(rec);
+    let every = ((1.0 / 120.0) / dt).round().max(1.0) as u64;
+    let mut com = Vec::new();
+    let mut rows = Vec::new();
+    let mut drift: f64 = 0.0;
+    let mut k = 0u64;
+    let mut air = Vec::new();
+    let mut on_step = |r: &TraceRow| {
+        k += 1;
+        air.push(r.upper + r.outer > 0.0);
+        let sum = r.inner + r.upper + r.outer + r.spilled;
+        drift = drift.max((sum - total).abs() / total);
+        if k % every == 0 {
+            let c = Vector3::from(r.com);
+            com.push(c);
+            rows.push((r.t, r.inner, c));
+        }
+    };
+    for s in &samples {
+        pipeline.push(s, &mut on_step);
+    }
+    pipeline.finish(&mut on_step);
+    let sim = pipeline.sim();
+    Ok(Replayed {
+        heights: sim.inner.heights.clone(),
+        grid: (sim.inner.n, sim.inner.l),
+        spilled: sim.totals().spilled,
+        sim_seconds: sim.time(),
+        profile: pipeline.take_profile().unwrap_or_default(),
+        com,
+        drift,
+        rows,
+        air,
+    })
+}
+
+/// The heightfield's height at `p` (the cell holding it).
+fn height_at(heights: &[f64], grid: (usize, f64), p: Vector2<f64>) -> f64 {
+    let (n, l) = grid;
+    let half = n as f64 * l / 2.0;
+    let i = ((p.x + half) / l).floor();
+    let j = ((p.y + half) / l).floor();
+    if i < 0.0 || j < 0.0 || i >= n as f64 || j >= n as f64 {
+        return 0.0;
+    }
+    heights[j as usize * n + i as usize]
+}
+
+/// L1 difference of two heightfields on the finer one's cells, over `total`.
+pub fn heightfield_l1(a: &Replayed, reference: &Replayed, total: f64) -> f64 {
+    let (n, l) = reference.grid;
+    let half = (n as f64 - 1.0) / 2.0;
+    let mut sum = 0.0;
+    for j in 0..n {
+        for i in 0..n {
+            let p = Vector2::new((i as f64 - half) * l, (j as f64 - half) * l);
+            sum += (height_at(&a.heights, a.grid, p) - reference.heights[j * n + i]).abs() * l * l;
+        }
+    }
+    sum / total
+}
+
+pub fn rmse(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
+    let n = a.len().min(b.len());
+    if n == 0 {
+        return 0.0;
+    }
+    ((0..n).map(|i| (a[i] - b[i]).norm_squared()).sum::<f64>() / n as f64).sqrt()
+}

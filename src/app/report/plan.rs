@@ -1,0 +1,85 @@
+//! What a report runs: the recordings, the grid and step settings, the filters; and the machine it runs on.
+
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use crate::fusion::Filter;
+
+/// The grids of table 4.1 (heightfield cells per side).
+pub const GRIDS: [usize; 4] = [21, 27, 33, 39];
+/// The steps.
+pub const STEPS_HZ: [f64; 4] = [120.0, 240.0, 480.0, 960.0];
+/// The thesis's FPS per grid (table 4.1: whole frames with rendering).
+pub const THESIS_FPS: [(usize, f64); 4] = [(21, 297.0), (27, 173.0), (33, 108.0), (39, 71.0)];
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// Recordings (bundled).
+    pub recordings: Vec<&'static str>,
+    /// (grid, step Hz) settings.
+    pub settings: Vec<(usize, f64)>,
+    /// Filters.
+    pub filters: Vec<Filter>,
+    /// Steps timed for table 4.2.
+    pub upper_steps: usize,
+}
+
+impl Plan {
+    /// The full plan, or the reduced one for CI.
+    pub fn new(quick: bool) -> Self {
+        if quick {
+            Self {
+                recordings: vec!["tosses"],
+                settings: vec![(21, 240.0), (39, 240.0)],
+                filters: vec![Filter::ClippedVqf],
+                upper_steps: 200,
+            }
+        } else {
+            let settings = GRIDS.iter().flat_map(|&g| STEPS_HZ.iter().map(move |&h| (g, h))).collect();
+            Self {
+                recordings: vec!["tosses", "throw-out", "slide", "flip"],
+                settings,
+                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
+                upper_steps: 1000,
+            }
+        }
+    }
+
+    /// Work units, for the progress bar.
+    pub fn units(&self) -> u64 {
+        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64
+    }
+}
+
+/// The repository's root (where `recordings/` and `tests/data/` are).
+pub fn root() -> PathBuf {
+    let here = PathBuf::from(".");
+    if here.join("recordings").is_dir() { here } else { PathBuf::from(env!("CARGO_MANIFEST_DIR")) }
+}
+
+/// The machine the figures come from.
+#[derive(Debug, Clone, Serialize)]
+pub struct Machine {
+    /// CPU model.
+    pub cpu: String,
+    /// Logical cores.
+    pub cores: usize,
+}
+
+impl Machine {
+    /// This machine.
+    pub fn here() -> Self {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+            })
+            .filter(|s| !s.is_empty())
+            .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        Self { cpu, cores: std::thread::available_parallelism().map_or(1, usize::from) }
+    }
+}

@@ -1,0 +1,93 @@
+//! The whole report: every experiment of the plan, then `report.md`,
+//! `report.json` and the plots.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use super::flight::Ballistic;
+use super::fusion::{FusionRun, ScriptFusionRun, fusion_runs, script_fusion_runs};
+use super::peer::{PeerRun, read_peer};
+use super::plan::{Machine, Plan};
+use super::upper_cost::{UpperCost, upper_cost};
+use super::work_precision::{DtSlope, GridRun, dt_slopes, grid_runs};
+
+/// Everything `report.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The machine.
+    pub machine: Machine,
+    /// `--quick`.
+    pub quick: bool,
+    /// Grid and step runs.
+    pub grid_runs: Vec<GridRun>,
+    /// Fusion settings on the bundled BROAD trials.
+    pub fusion_runs: Vec<FusionRun>,
+    /// Fusion settings on the scripted motions.
+    pub script_fusion_runs: Vec<ScriptFusionRun>,
+    /// Rigid-body peer (empty when the peer crate was not run).
+    pub peer_runs: Vec<PeerRun>,
+    /// Table 4.2.
+    pub upper_cost: Vec<UpperCost>,
+    /// Flight against the parabola.
+    pub ballistic: Vec<Ballistic>,
+    /// Slope of log(CoM error) over log(dt) per recording and grid (the convergence order).
+    pub dt_slopes: Vec<DtSlope>,
+}
+
+/// Runs the whole plan, reporting progress.
+pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
+    let plan = Plan::new(quick);
+    let mut grid = Vec::new();
+    let mut ballistic = Vec::new();
+    for name in &plan.recordings {
+        progress(&format!("replaying {name}"));
+        let (runs, flight) = grid_runs(name, &plan, &mut || progress(""))?;
+        grid.extend(runs);
+        ballistic.extend(flight);
+    }
+    progress("fusion on the BROAD trials");
+    let fusion = fusion_runs(&plan.filters, &mut || progress(""))?;
+    let scripted = script_fusion_runs(&plan.filters)?;
+    progress("table 4.2");
+    let upper = vec![upper_cost(2, plan.upper_steps)?, upper_cost(4, plan.upper_steps)?];
+    progress("");
+    let slopes = dt_slopes(&grid);
+    Ok(Report {
+        machine: Machine::here(),
+        quick,
+        grid_runs: grid,
+        fusion_runs: fusion,
+        script_fusion_runs: scripted,
+        peer_runs: Vec::new(),
+        upper_cost: upper,
+        ballistic,
+        dt_slopes: slopes,
+    })
+}
+
+/// `chahan report`: runs the plan with a progress bar, adds the peer's
+/// figures if given, and writes the report into `out`.
+pub fn command(quick: bool, out: &Path, peer: Option<&Path>) -> Result<()> {
+    let plan = Plan::new(quick);
+    let bar = indicatif::ProgressBar::new(plan.units());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut report = run(quick, &mut |msg| {
+        if msg.is_empty() {
+            bar.inc(1);
+        } else {
+            bar.set_message(msg.to_string());
+        }
+    })?;
+    bar.finish_and_clear();
+    if let Some(p) = peer {
+        report.peer_runs = read_peer(p)?;
+    }
+    super::output::write(&report, out)?;
+    println!("wrote {}/report.md, report.json and the plots (SVG and PNG)", out.display());
+    Ok(())
+}

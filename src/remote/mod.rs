@@ -1,0 +1,8 @@
+//! Where the samples come from: a real remote opened through hidapi, or the
+//! emulated one moved by a script or by the hand the viewer drives.
+
+pub mod hand;
+mod open;
+pub mod scripts;
+
+pub use open::{OpenError, OpenRemote, file_label, open_device, open_emulator};

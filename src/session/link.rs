@@ -1,0 +1,160 @@
+//! The simulation thread's link to a viewer: frames published into a
+//! [`Mailbox`] (latest wins, so a slow viewer never slows the simulation)
+//! and the viewer's [`Control`]s over a channel. Nothing here draws.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, PoisonError};
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::{Receiver, RecvTimeoutError};
+
+use crate::pipeline::Pipeline;
+use crate::sim::probability_field::ProbabilityField;
+use crate::sim::{Snapshot, Totals};
+use crate::stats::RollingMedian;
+
+/// What the viewer asks of the simulation thread.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Control {
+    /// Pause or resume (replay).
+    TogglePause,
+    /// Pause, then run exactly one simulation step (replay).
+    Step,
+    /// Multiply the replay speed by this factor.
+    Speed(f64),
+    /// Start the replay again from its first report.
+    Restart,
+    /// The pan's position now is its rest position.
+    ResetRest,
+    /// End.
+    Quit,
+}
+
+/// What the overlay shows.
+#[derive(Debug, Clone, Default)]
+pub struct Status {
+    /// What is running ("replay FILE", "live: emulator").
+    pub source: String,
+    /// Simulation time (s).
+    pub t: f64,
+    /// The recording's length (s), for a replay.
+    pub duration: Option<f64>,
+    /// Replay speed (1 = real time), for a replay.
+    pub speed: Option<f64>,
+    /// Paused.
+    pub paused: bool,
+    /// Why it ended, once it has.
+    pub ended: Option<String>,
+    /// Median wall time of a simulation step over the last second (s).
+    pub step_median_s: f64,
+    /// Median end-to-end latency over the last second (s), in live play.
+    pub latency_median_s: Option<f64>,
+    /// Volumes per region.
+    pub totals: Totals,
+    /// The remote's battery (0–255), when known.
+    pub battery: Option<u8>,
+    /// The MotionPlus state ("active", "absent", …).
+    pub motion_plus: String,
+}
+
+/// One published frame.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// What to draw.
+    pub snapshot: Snapshot,
+    /// The probability field, when a debug layer asked for it.
+    pub field: Option<ProbabilityField>,
+    /// What the overlay shows.
+    pub status: Status,
+}
+
+/// The latest frame, and what the viewer wants in the next one.
+#[derive(Debug, Default)]
+pub struct Mailbox {
+    frame: Mutex<Option<Frame>>,
+    /// The viewer draws a debug layer of the field: publish a copy of the field.
+    pub want_field: AtomicBool,
+    /// The simulation thread has ended (the viewer then closes).
+    pub ended: AtomicBool,
+    /// A replay waits for [`Mailbox::shown`] before its clock starts.
+    pub hold_until_shown: AtomicBool,
+    /// The viewer has drawn its first frame.
+    pub shown: AtomicBool,
+}
+
+impl Mailbox {
+    /// Replaces the frame waiting (if the viewer has not taken it, it is dropped).
+    pub fn publish(&self, frame: Frame) {
+        *self.frame.lock().unwrap_or_else(PoisonError::into_inner) = Some(frame);
+    }
+
+    /// The newest frame, if one came since the last call.
+    pub fn take(&self) -> Option<Frame> {
+        self.frame.lock().unwrap_or_else(PoisonError::into_inner).take()
+    }
+}
+
+/// Publishes at most this often: faster than any screen refreshes.
+const PUBLISH_EVERY: Duration = Duration::from_millis(8);
+
+/// Builds and publishes frames, no more often than [`PUBLISH_EVERY`].
+pub struct Publisher<'a> {
+    mailbox: &'a Mailbox,
+    last: Option<Instant>,
+    /// Step times over the last second.
+    pub steps: RollingMedian,
+}
+
+impl<'a> Publisher<'a> {
+    /// Publishing into `mailbox`.
+    pub fn new(mailbox: &'a Mailbox) -> Self {
+        Self { mailbox, last: None, steps: RollingMedian::default() }
+    }
+
+    /// Publishes the pipeline's state if it is time to (`force`: now).
+    pub fn offer(&mut self, pipeline: &Pipeline, mut status: Status, force: bool) {
+        if !force && self.last.is_some_and(|l| l.elapsed() < PUBLISH_EVERY) {
+            return;
+        }
+        self.last = Some(Instant::now());
+        let sim = pipeline.sim();
+        status.t = sim.time();
+        status.totals = sim.totals();
+        status.step_median_s = self.steps.median();
+        let field = if self.mailbox.want_field.load(Ordering::Relaxed) { sim.field().cloned() } else { None };
+        self.mailbox.publish(Frame { snapshot: sim.snapshot(), field, status });
+    }
+}
+
+/// What came from the viewer.
+pub enum Next {
+    /// A control.
+    Got(Control),
+    /// Nothing within the wait.
+    Nothing,
+    /// The viewer is gone.
+    Closed,
+}
+
+/// The next control, waiting at most `wait`.
+pub fn next_control(controls: &Receiver<Control>, wait: Duration) -> Next {
+    let got = if wait.is_zero() {
+        controls.try_recv().map_err(|e| e.is_disconnected())
+    } else {
+        controls.recv_timeout(wait).map_err(|e| matches!(e, RecvTimeoutError::Disconnected))
+    };
+    match got {
+        Ok(c) => Next::Got(c),
+        Err(true) => Next::Closed,
+        Err(false) => Next::Nothing,
+    }
+}
+
+/// The viewer's end of a session, handed to the simulation thread.
+#[derive(Debug, Clone)]
+pub struct ViewerLink {
+    /// Where frames go.
+    pub mailbox: std::sync::Arc<Mailbox>,
+    /// Where controls come from.
+    pub controls: Receiver<Control>,
+}

@@ -1,0 +1,87 @@
+//! What the simulator tells: volumes per region, conversion counts, what a
+//! step did, and the snapshot a viewer draws.
+
+use nalgebra::{Vector2, Vector3};
+use serde::Serialize;
+
+use super::heightfield;
+use super::hypersurface::{Ellipsoid, Prism};
+use super::pan::PanPose;
+use super::particles::Particle;
+
+/// Volumes per region (m³) and the centre of mass of the rice in play.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Totals {
+    /// In the heightfield.
+    pub inner: f64,
+    /// Expected volume in the probability field (÷ δ).
+    pub upper: f64,
+    /// In flying particles.
+    pub outer: f64,
+    /// Fallen to the floor.
+    pub spilled: f64,
+}
+
+impl Totals {
+    /// The sum, constant over a run.
+    pub fn sum(&self) -> f64 {
+        self.inner + self.upper + self.outer + self.spilled
+    }
+}
+
+/// How many conversions of each kind happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct ConversionCounts {
+    /// Inner → upper (the rice thrown up).
+    pub inner_to_upper: u64,
+    /// Steps in which rice landed (upper → inner).
+    pub upper_to_inner: u64,
+    /// Particles made (upper → outer).
+    pub upper_to_outer: u64,
+    /// Particles taken into the field (outer → upper).
+    pub outer_to_upper: u64,
+}
+
+/// What one step did, for tests and the overlay.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepInfo {
+    /// The force per unit mass in the pan frame (m/s²).
+    pub force: Vector3<f64>,
+    /// The lattice step.
+    pub inner: heightfield::InnerStep,
+    /// The pose was not finite and the last good one was held.
+    pub pose_rejected: bool,
+}
+
+/// What the viewer draws: built on request, never every step.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Step number.
+    pub step: u64,
+    /// Simulation time (s).
+    pub t: f64,
+    /// The pan's pose.
+    pub pose: PanPose,
+    /// The pan's bottom polygon (pan frame, counter-clockwise) and wall height (m).
+    pub pan: (Vec<Vector2<f64>>, f64),
+    /// Heightfield cells per side and spacing.
+    pub grid: (usize, f64),
+    /// Heights (m).
+    pub heights: Vec<f64>,
+    /// Drawn heights (2.14–2.16).
+    pub drawn_heights: Vec<f64>,
+    /// Which heightfield cells lie over the bottom.
+    pub inside: Vec<bool>,
+    /// Texture offsets per quad, if computed.
+    pub texture_offsets: Option<Vec<Vector2<f64>>>,
+    /// Drawn field cells: centre (pan frame) and drawn volume (3.9–3.14).
+    pub field_cells: Vec<(Vector3<f64>, f64)>,
+    /// Outer particles.
+    pub particles: Vec<Particle>,
+    /// Volumes.
+    pub totals: Totals,
+    /// The hypersurfaces, for the debug layers.
+    pub ellipsoid: Option<Ellipsoid>,
+    /// Prisms, for the debug layers.
+    pub prisms: Vec<Prism>,
+}
