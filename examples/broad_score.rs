@@ -1,8 +1,8 @@
 //! Scores the fusion on BROAD-derived recordings: `cargo run --release
 //! --example broad_score -- DIR [filter]` where DIR holds NAME.jsonl and
 //! NAME.truth.jsonl pairs.
-use chahan::fusion::score::{read_truth, score};
 use chahan::fusion::{Filter, FusionParams};
+use chahan::report::{read_truth, score_recording};
 
 fn main() -> anyhow::Result<()> {
     let dir = std::env::args().nth(1).ok_or_else(|| anyhow::anyhow!("usage: broad_score DIR [cheap]"))?;
@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
         let rec_path = std::path::PathBuf::from(truth_path.to_string_lossy().replace(".truth.jsonl", ".jsonl"));
         let rec = chahan::recording::read(&rec_path)?;
         let truth = read_truth(&truth_path)?;
-        let s = score(&rec, &truth, &params);
+        let s = score_recording(&rec, &truth, &params);
         if std::env::var("QUIET").is_err() {
             println!(
                 "{:45} rmse {:6.2}°  max {:6.1}°  {:5.0} ns/update",

@@ -6,14 +6,15 @@
 
 use std::path::Path;
 
-use chahan::fusion::score::{TrialScore, read_truth, score};
+use chahan::fusion::score::TrialScore;
 use chahan::fusion::{Filter, FusionParams};
+use chahan::report::{read_truth, score_recording};
 
 fn run(name: &str, params: &FusionParams) -> TrialScore {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/broad");
     let rec = chahan::recording::read(&dir.join(format!("{name}.jsonl"))).unwrap();
     let truth = read_truth(&dir.join(format!("{name}.truth.jsonl"))).unwrap();
-    let s = score(&rec, &truth, params);
+    let s = score_recording(&rec, &truth, params);
     println!("{name}: {:?} rmse {:.2}°, max {:.1}°", params.filter, s.rmse_deg, s.max_deg);
     assert!(s.samples > 5000, "{name}: only {} samples scored", s.samples);
     s

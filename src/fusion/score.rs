@@ -1,16 +1,15 @@
 //! Scoring orientation against ground truth as BROAD does: the angle between
 //! the estimated and the true "up" (the inclination error), RMSE over the
-//! samples marked moving, per trial.
-
-use std::path::Path;
+//! samples marked moving, per trial. Pure maths over samples: reading the
+//! files is the caller's.
 
 use nalgebra::Vector3;
 use serde::Deserialize;
+use wiimote::Sample;
 
 use super::{Fusion, FusionParams};
-use crate::recording::{self, Recording};
 
-/// One line of a `NAME.truth.jsonl`.
+/// One ground-truth row (a line of a `NAME.truth.jsonl`).
 #[derive(Debug, Clone, Deserialize)]
 pub struct TruthRow {
     /// Time of the report (s).
@@ -20,16 +19,6 @@ pub struct TruthRow {
     /// BROAD's movement flag.
     #[serde(default)]
     pub moving: bool,
-}
-
-/// Reads a truth file.
-pub fn read_truth(path: &Path) -> anyhow::Result<Vec<TruthRow>> {
-    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| serde_json::from_str(l).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), i + 1)))
-        .collect()
 }
 
 /// A trial's score.
@@ -45,17 +34,22 @@ pub struct TrialScore {
     pub ns_per_update: f64,
 }
 
-fn angle_deg(a: Vector3<f64>, b: Vector3<f64>) -> f64 {
+/// The angle between two directions (degrees).
+pub fn angle_deg(a: Vector3<f64>, b: Vector3<f64>) -> f64 {
     let d = a.normalize().dot(&b.normalize()).clamp(-1.0, 1.0);
     d.acos().to_degrees()
 }
 
-/// Runs a filter over a recording and scores it against `truth` (matched
-/// by time, within 0.1 ms).
-pub fn score(rec: &Recording, truth: &[TruthRow], params: &FusionParams) -> TrialScore {
-    let (samples, _) = recording::decode_samples(rec);
-    let bias = rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias);
-    let mut fusion = Fusion::new(params.clone(), bias);
+/// RMSE and largest value of a set of errors (degrees; zeros when empty).
+pub fn rmse_and_max(errors: &[f64]) -> (f64, f64) {
+    let n = errors.len().max(1) as f64;
+    ((errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(), errors.iter().copied().fold(0.0, f64::max))
+}
+
+/// Runs a filter (seeded with `gyro_bias`) over `samples` and scores it
+/// against `truth` (matched by time, within 0.1 ms).
+pub fn score(samples: &[Sample], gyro_bias: Option<[f64; 3]>, truth: &[TruthRow], params: &FusionParams) -> TrialScore {
+    let mut fusion = Fusion::new(params.clone(), gyro_bias);
     let start = std::time::Instant::now();
     let ups: Vec<(f64, Option<Vector3<f64>>)> = samples.iter().map(|s| (s.t, fusion.update(s).map(|p| p.up))).collect();
     let elapsed = start.elapsed().as_secs_f64();
@@ -72,11 +66,6 @@ pub fn score(rec: &Recording, truth: &[TruthRow], params: &FusionParams) -> Tria
             }
         }
     }
-    let n = errs.len().max(1) as f64;
-    TrialScore {
-        rmse_deg: (errs.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
-        max_deg: errs.iter().copied().fold(0.0, f64::max),
-        samples: errs.len(),
-        ns_per_update: elapsed * 1e9 / samples.len().max(1) as f64,
-    }
+    let (rmse_deg, max_deg) = rmse_and_max(&errs);
+    TrialScore { rmse_deg, max_deg, samples: errs.len(), ns_per_update: elapsed * 1e9 / samples.len().max(1) as f64 }
 }

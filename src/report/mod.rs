@@ -18,7 +18,7 @@ use anyhow::Result;
 use nalgebra::{Vector2, Vector3};
 use serde::Serialize;
 
-use crate::fusion::score::{read_truth, score};
+use crate::fusion::score::{self, TrialScore, TruthRow};
 use crate::fusion::{Filter, FusionParams};
 use crate::recording::{self, Recording};
 use crate::runtime::{Pipeline, Profile};
@@ -160,6 +160,24 @@ pub fn script_fusion_runs(filters: &[Filter]) -> Result<Vec<ScriptFusionRun>> {
         }
     }
     Ok(out)
+}
+
+/// Reads a BROAD truth file (`NAME.truth.jsonl`).
+pub fn read_truth(path: &Path) -> Result<Vec<TruthRow>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| serde_json::from_str(l).map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), i + 1)))
+        .collect()
+}
+
+/// Decodes a recording, runs a filter over it (seeded with its header's
+/// gyro bias) and scores it against `truth`.
+pub fn score_recording(rec: &Recording, truth: &[TruthRow], params: &FusionParams) -> TrialScore {
+    let (samples, _) = recording::decode_samples(rec);
+    let bias = rec.header.user_calibration.as_ref().and_then(|u| u.gyro_bias);
+    score::score(&samples, bias, truth, params)
 }
 
 /// A rigid-body engine measured the same way (see the peer crate).
@@ -581,7 +599,7 @@ pub fn fusion_runs(filters: &[Filter], tick: &mut dyn FnMut()) -> Result<Vec<Fus
         .filter(|p| p.to_string_lossy().ends_with(".truth.jsonl"))
         .collect();
     trials.sort();
-    let loaded: Vec<(Recording, Vec<crate::fusion::score::TruthRow>)> = trials
+    let loaded: Vec<(Recording, Vec<TruthRow>)> = trials
         .iter()
         .map(|t| {
             let rec = recording::read(Path::new(&t.to_string_lossy().replace(".truth.jsonl", ".jsonl")))?;
@@ -591,7 +609,7 @@ pub fn fusion_runs(filters: &[Filter], tick: &mut dyn FnMut()) -> Result<Vec<Fus
     let mut out = Vec::new();
     for &filter in filters {
         let params = FusionParams { filter, ..FusionParams::default() };
-        let scores: Vec<_> = loaded.iter().map(|(r, t)| score(r, t, &params)).collect();
+        let scores: Vec<_> = loaded.iter().map(|(r, t)| score_recording(r, t, &params)).collect();
         let rmses: Vec<f64> = scores.iter().map(|s| s.rmse_deg).collect();
         out.push(FusionRun {
             filter: filter.name().to_string(),

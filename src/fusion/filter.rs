@@ -1,0 +1,62 @@
+//! The one small trait every orientation filter implements, what it is fed,
+//! and how a [`Filter`] setting builds one.
+
+use std::fmt::Debug;
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::chahan::ChahanFilter;
+use super::cheap::CheapFilter;
+use super::clipped_vqf::ClippedVqf;
+use super::madgwick::MadgwickReference;
+use super::params::{Filter, FusionParams};
+use super::vqf::VqfReference;
+
+/// One sample as a filter takes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterInput {
+    /// Sample time (s).
+    pub t: f64,
+    /// Seconds since the previous sample (0 for the first).
+    pub dt: f64,
+    /// Accelerometer (g, remote frame), if the report has it.
+    pub accel: Option<Vector3<f64>>,
+    /// Raw gyro (rad/s, remote frame, bias not removed), if there is one.
+    pub gyro: Option<Vector3<f64>>,
+    /// The gyro bias learnt so far (rad/s).
+    pub bias: Vector3<f64>,
+    /// A bias has been learnt (or seeded): `bias` is more than a guess.
+    pub bias_known: bool,
+}
+
+/// An orientation filter: samples in, the remote's orientation out.
+pub trait TiltFilter: Debug + Send {
+    /// Takes one sample.
+    fn update(&mut self, input: &FilterInput);
+
+    /// The orientation, remote → world (identity before the first estimate).
+    fn orientation(&self) -> UnitQuaternion<f64>;
+
+    /// For filters that track the up direction alone (no yaw): world up in
+    /// the remote's frame; `None` for the others.
+    fn up_only(&self) -> Option<Vector3<f64>> {
+        None
+    }
+
+    /// The bias became known for the first time: what the unknown bias
+    /// turned before now may be undone.
+    fn bias_learnt(&mut self) {}
+}
+
+impl Filter {
+    /// A new filter of this kind.
+    pub fn build(self, params: &FusionParams) -> Box<dyn TiltFilter> {
+        match self {
+            Self::Chahan => Box::new(ChahanFilter::new(params.clone())),
+            Self::Cheap => Box::new(CheapFilter::new(params.clone())),
+            Self::ClippedVqf => Box::new(ClippedVqf::new(params.clone())),
+            Self::Vqf => Box::new(VqfReference::default()),
+            Self::Madgwick => Box::new(MadgwickReference::default()),
+        }
+    }
+}

@@ -1,0 +1,218 @@
+//! [`Fusion`]: each sample through the bias learning, the chosen
+//! [`TiltFilter`] and the translation, out as the pan's pose.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use wiimote::Sample;
+
+use super::filter::{FilterInput, TiltFilter};
+use super::params::FusionParams;
+use super::rest::BiasLearner;
+use super::rotation::{pitch_roll_of, pitch_roll_rotation};
+use super::translation::Translation;
+use crate::sim::pan::PanPose;
+
+/// The fused pose at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusedPose {
+    /// Sample time (s).
+    pub t: f64,
+    /// World up in the remote's frame (unit).
+    pub up: Vector3<f64>,
+    /// The pan's pose for the simulator.
+    pub pose: PanPose,
+}
+
+impl FusedPose {
+    /// Pitch (rad): rotation about the remote's x (computed on request:
+    /// only the trace needs it).
+    pub fn pitch(&self) -> f64 {
+        pitch_roll_of(self.up).0
+    }
+
+    /// Roll (rad): rotation about y, after pitch.
+    pub fn roll(&self) -> f64 {
+        pitch_roll_of(self.up).1
+    }
+}
+
+/// The fusion: samples in, the pan's pose out.
+#[derive(Debug)]
+pub struct Fusion {
+    params: FusionParams,
+    filter: Box<dyn TiltFilter>,
+    bias: BiasLearner,
+    translation: Translation,
+    last_t: Option<f64>,
+    last_gyro: Option<Vector3<f64>>,
+    last: Option<FusedPose>,
+    rejected: u64,
+}
+
+impl Fusion {
+    /// A filter, with the gyro bias seeded from a calibration file if given.
+    pub fn new(params: FusionParams, gyro_bias: Option<[f64; 3]>) -> Self {
+        Self {
+            filter: params.filter.build(&params),
+            params,
+            bias: BiasLearner::new(gyro_bias),
+            translation: Translation::default(),
+            last_t: None,
+            last_gyro: None,
+            last: None,
+            rejected: 0,
+        }
+    }
+
+    /// The gyro bias estimate (rad/s, remote frame).
+    pub fn bias(&self) -> Vector3<f64> {
+        self.bias.bias()
+    }
+
+    /// A gyro bias is known (seeded from a calibration, or learnt at rest):
+    /// until then the player is asked to hold the remote still.
+    pub fn bias_known(&self) -> bool {
+        self.bias.known()
+    }
+
+    /// Samples rejected for not being finite.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    /// The orientation, remote → world.
+    pub fn orientation(&self) -> UnitQuaternion<f64> {
+        self.filter.orientation()
+    }
+
+    /// Sets the current position as the pan's rest position.
+    pub fn reset_position(&mut self) {
+        self.translation.reset();
+    }
+
+    /// Takes one sample. A sample with a non-finite value is rejected and the
+    /// last good pose returned (`None` before the first good one).
+    pub fn update(&mut self, s: &Sample) -> Option<FusedPose> {
+        let finite = |v: &[f64; 3]| v.iter().all(|x| x.is_finite());
+        let good = s.t.is_finite() && s.accel.as_ref().is_none_or(finite) && s.gyro.as_ref().is_none_or(finite);
+        if !good || self.last_t.is_some_and(|t| s.t < t) {
+            self.rejected += 1;
+            return self.last;
+        }
+        let dt = self.last_t.map_or(0.0, |t| s.t - t);
+        self.last_t = Some(s.t);
+        let accel = s.accel.map(Vector3::from);
+        // a MotionPlus report without a gyro reading holds the last one
+        let gyro = s.gyro.map(Vector3::from).or(if s.motion_plus { self.last_gyro } else { None });
+        if let Some(g) = s.gyro {
+            self.last_gyro = Some(Vector3::from(g));
+        }
+        if self.bias.update(s.t, dt, accel, gyro, &self.params) {
+            self.filter.bias_learnt();
+        }
+        let input = FilterInput { t: s.t, dt, accel, gyro, bias: self.bias.bias(), bias_known: self.bias.known() };
+        self.filter.update(&input);
+        let pose = self.pose(s.t, dt, accel);
+        self.last = Some(pose);
+        Some(pose)
+    }
+
+    /// The orientation once, as a matrix: the translation rotates the
+    /// acceleration with it, and "up" is its third row.
+    fn pose(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>) -> FusedPose {
+        let (up, rotation, matrix) = match self.filter.up_only() {
+            Some(up) => {
+                let rotation = pitch_roll_rotation(up);
+                (up, rotation, rotation.to_rotation_matrix())
+            }
+            None => {
+                let r = self.filter.orientation().to_rotation_matrix();
+                let m = r.matrix();
+                let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+                (up, pitch_roll_rotation(up), r)
+            }
+        };
+        self.translation.update(dt, accel, &matrix, &self.params);
+        let tr = &self.translation;
+        FusedPose {
+            t,
+            up,
+            pose: PanPose { rotation, position: tr.position, velocity: tr.velocity, acceleration: tr.acceleration },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fusion::Filter;
+    use crate::sim::pan::GRAVITY;
+
+    fn sample(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Sample {
+        Sample::from_values(t, accel, gyro)
+    }
+
+    #[test]
+    fn a_still_remote_is_level_and_learns_its_bias() {
+        let bias = [0.05, -0.03, 0.07];
+        for filter in [Filter::ClippedVqf, Filter::Chahan, Filter::Cheap] {
+            let mut f = Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
+            let mut out = None;
+            for k in 0..1000 {
+                out = f.update(&sample(k as f64 * 0.01, [0.0, 0.0, 1.0], Some(bias)));
+            }
+            let out = out.unwrap();
+            let err = out.up.angle(&Vector3::z()).to_degrees();
+            assert!(err < 0.05, "{filter:?}: {err}°");
+            assert!((f.bias() - Vector3::from(bias)).norm() < 1e-4, "{:?}", f.bias());
+        }
+        let mut f = Fusion::new(FusionParams::default(), None);
+        for k in 0..400 {
+            f.update(&sample(k as f64 * 0.01, [0.0, 0.0, 1.0], Some(bias)));
+        }
+        assert!((f.bias() - Vector3::from(bias)).norm() < 1e-6, "{:?}", f.bias());
+    }
+
+    #[test]
+    fn input_that_is_not_finite_is_rejected_and_the_last_state_held() {
+        let mut f = Fusion::new(FusionParams::default(), None);
+        let good = f.update(&sample(0.0, [0.0, 0.5, 0.866], Some([0.0; 3]))).unwrap();
+        for bad in [
+            sample(0.01, [f64::NAN, 0.0, 1.0], Some([0.0; 3])),
+            sample(0.01, [0.0, 0.0, 1.0], Some([f64::INFINITY, 0.0, 0.0])),
+        ] {
+            assert_eq!(f.update(&bad), Some(good));
+        }
+        assert_eq!(f.rejected(), 2);
+        let next = f.update(&sample(0.02, [0.0, 0.5, 0.866], Some([0.0; 3]))).unwrap();
+        assert!(next.up.iter().all(|v| v.is_finite()));
+        assert!((next.pitch() - 30f64.to_radians()).abs() < 1e-3);
+    }
+
+    #[test]
+    fn without_a_gyro_the_accelerometer_gives_the_tilt() {
+        let mut f = Fusion::new(FusionParams::default(), None);
+        let (s, c) = (20f64.to_radians().sin(), 20f64.to_radians().cos());
+        let mut out = None;
+        for k in 0..50 {
+            out = f.update(&sample(k as f64 * 0.01, [-s, 0.0, c], None));
+        }
+        assert!((out.unwrap().roll() - 20f64.to_radians()).abs() < 0.01);
+    }
+
+    #[test]
+    fn translation_stays_bounded_even_when_stiff() {
+        for (tau, dt) in [(0.4, 0.01), (0.001, 1.0 / 30.0)] {
+            let params = FusionParams { translation_time_constant: tau, ..FusionParams::default() };
+            let mut f = Fusion::new(params, None);
+            let mut out = None;
+            // a constant 0.5 g sideways push for 5 s
+            for k in 0..(5.0 / dt) as usize {
+                out = f.update(&sample(k as f64 * dt, [0.5, 0.0, 1.0], Some([0.0; 3])));
+            }
+            let pose = out.unwrap().pose;
+            let bound = 0.5 * GRAVITY * tau * tau * 1.01;
+            assert!(pose.position.norm() <= bound + 1e-12, "tau {tau}: {:?}", pose.position);
+            assert!(pose.velocity.iter().chain(pose.position.iter()).all(|v| v.is_finite()));
+        }
+    }
+}

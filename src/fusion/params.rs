@@ -1,0 +1,132 @@
+//! The fusion's settings: which filter runs ([`Filter`], the serde name a
+//! scene file gives) and every threshold and time constant
+//! ([`FusionParams`], a scene's `fusion` key).
+
+use serde::{Deserialize, Serialize};
+
+/// The filter to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Filter {
+    /// chahan's own: strapdown gyro + low-passed accelerometer inclination
+    /// + clipping recovery + rest-learned bias.
+    Chahan,
+    /// A complementary filter on the up direction alone (the gyro turns it,
+    /// unclipped samples near 1 g pull it toward the measured gravity; the
+    /// bias learnt at rest): cheaper, far less accurate under fast motion.
+    Cheap,
+    /// The default: VQF's core (the `vqf-rs` port: inclination from a
+    /// low-passed accelerometer in an almost-inertial frame, Kalman bias
+    /// estimation in motion and at rest) fed the gyro minus the bias learnt
+    /// at rest, with chahan's clipping handling: no accelerometer update from
+    /// a clipped sample until `clip_recovery` after the last one.
+    ClippedVqf,
+    /// Reference: VQF (Laidig & Seel 2023, the `vqf-rs` port), 6D, fed the
+    /// gyro minus a zero-rate taken from the first
+    /// [`REFERENCE_ZERO_RATE_S`] s. For comparison only.
+    Vqf,
+    /// Reference: Madgwick's filter (the `ahrs` crate, β =
+    /// [`MADGWICK_BETA`]), fed the same. For comparison only.
+    Madgwick,
+}
+
+/// The reference filters' zero-rate: the gyro's mean over this many
+/// seconds from the first sample (s).
+pub const REFERENCE_ZERO_RATE_S: f64 = 0.4;
+
+/// The Madgwick reference's gain β (the `ahrs` crate's usual value).
+pub const MADGWICK_BETA: f64 = 0.1;
+
+impl Filter {
+    /// The name in scene files, traces and the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Chahan => "chahan",
+            Self::Cheap => "cheap",
+            Self::ClippedVqf => "clipped_vqf",
+            Self::Vqf => "vqf",
+            Self::Madgwick => "madgwick",
+        }
+    }
+}
+
+/// Fusion parameters (a scene's `fusion` key overrides them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FusionParams {
+    /// Which filter.
+    pub filter: Filter,
+    /// Time constant of the accelerometer low-pass during violent motion (s).
+    /// 9 s: measured best on the BROAD trials (fixed time constant of 3 s:
+    /// 1.48° mean, 6 s: 0.87°, 9 s: 0.82°, 12 s: 0.87°).
+    pub accel_time_constant: f64,
+    /// Time constant of the low-pass while the motion is gentle (s). 2 s
+    /// (with it the mean falls from 0.82° to 0.78°; 1 s gives the same).
+    pub calm_time_constant: f64,
+    /// The mean |‖a‖ − 1 g| over the last second (g) at and above which the
+    /// motion counts as violent; the time constant is interpolated below it. 0.1 g.
+    pub violent_g: f64,
+    /// Any axis beyond this (g) counts as clipped. 3.3 g: just inside the
+    /// ADXL330's ±3.4 g.
+    pub clip_g: f64,
+    /// Seconds after the last clipped sample before the low-pass runs again
+    /// (the rest of the motion that clipped is not gravity either). 1.5 s:
+    /// measured best (0.2 s: 2.57° mean, 1 s: 0.87°, 1.5 s: 0.82°, 2.5 s: 0.84°).
+    pub clip_recovery: f64,
+    /// Rest: gyro within this of its 0.5 s mean (rad/s). 2 °/s.
+    pub rest_gyro: f64,
+    /// Rest: accelerometer within this of its 0.5 s mean (g). 0.05 g.
+    pub rest_accel: f64,
+    /// Rest: the gyro's mean within this of the bias learned so far (rad/s). 1 °/s.
+    pub rest_gyro_offset: f64,
+    /// Rest must last this long before the bias is learned (s). 1.5 s.
+    pub rest_time: f64,
+    /// Time constant of the bias learning at rest (s). 2 s.
+    pub bias_time_constant: f64,
+    /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
+    pub max_gap: f64,
+    /// Gain of the cheap filter (1/s). 0.1: mean 1.69°, worst 5.88° on the BROAD
+    /// trials (0.05: 1.53°/6.32°, 0.2: 2.12°/6.68°, 0.4: 2.93°/11.6°); 0.1
+    /// for the smaller worst case.
+    pub cheap_gain: f64,
+    /// Translation: time constant of the leaks back to rest (s). 0.4 s.
+    pub translation_time_constant: f64,
+    /// Without a MotionPlus: time constant of the accelerometer low-pass that
+    /// is then the tilt (s). 0.1 s: the pan follows the hand, a shake's
+    /// jitter is smoothed.
+    pub accel_only_time_constant: f64,
+    /// [`Filter::ClippedVqf`]: VQF's accelerometer low-pass time constant
+    /// `τ_acc` (s). 4.5 s: measured best on the BROAD trials (VQF's default
+    /// 3 s: 0.70° mean; 2 s: 0.84°; 4 s: 0.67°; 4.5 s: 0.66°; 6 s: 0.67°).
+    pub vqf_tau_acc: f64,
+}
+
+impl Default for FusionParams {
+    fn default() -> Self {
+        Self {
+            filter: Filter::ClippedVqf,
+            accel_time_constant: 9.0,
+            calm_time_constant: 2.0,
+            violent_g: 0.1,
+            clip_g: 3.3,
+            clip_recovery: 1.5,
+            rest_gyro: 2f64.to_radians(),
+            rest_accel: 0.05,
+            rest_gyro_offset: 1f64.to_radians(),
+            rest_time: 1.5,
+            bias_time_constant: 2.0,
+            max_gap: 0.25,
+            cheap_gain: 0.1,
+            translation_time_constant: 0.4,
+            accel_only_time_constant: 0.1,
+            vqf_tau_acc: 4.5,
+        }
+    }
+}
+
+impl FusionParams {
+    /// Any axis of `a` (g) at or beyond [`FusionParams::clip_g`].
+    pub fn clipped(&self, a: &nalgebra::Vector3<f64>) -> bool {
+        a.iter().any(|v| v.abs() >= self.clip_g)
+    }
+}
