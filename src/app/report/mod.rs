@@ -20,7 +20,7 @@ mod upper_cost;
 mod work_precision;
 
 pub use flight::Ballistic;
-pub use fusion::{FusionRun, ScriptFusionRun, fusion_runs, script_fusion_runs};
+pub use fusion::{FusionRun, ScriptFusionRun, fusion_runs, read_truth, score_recording, script_fusion_runs};
 pub use peer::{PeerRun, read_peer};
 pub use plan::{GRIDS, Machine, Plan, STEPS_HZ, THESIS_FPS, root};
 pub use run::{Report, command, run};

@@ -1,0 +1,22 @@
+//! How a [`Filter`] setting builds its filter.
+
+use super::chahan::ChahanFilter;
+use super::cheap::CheapFilter;
+use super::clipped_vqf::ClippedVqf;
+use super::filter::TiltFilter;
+use super::madgwick::MadgwickReference;
+use super::params::{Filter, FusionParams};
+use super::vqf::VqfReference;
+
+impl Filter {
+    /// A new filter of this kind.
+    pub fn build(self, params: &FusionParams) -> Box<dyn TiltFilter> {
+        match self {
+            Self::Chahan => Box::new(ChahanFilter::new(params.clone())),
+            Self::Cheap => Box::new(CheapFilter::new(params.clone())),
+            Self::ClippedVqf => Box::new(ClippedVqf::new(params.clone())),
+            Self::Vqf => Box::new(VqfReference::default()),
+            Self::Madgwick => Box::new(MadgwickReference::default()),
+        }
+    }
+}
