@@ -40,6 +40,9 @@ pub enum CalibrationSource {
     Factory,
     /// The factory block's copy (the first was bad).
     FactoryCopy,
+    /// The factory block fails its checksum but holds plausible values, so it
+    /// is used (as Dolphin does) and a warning is given.
+    FactoryUnverified,
     /// Neither block was good: nominal constants (a warning was given).
     Nominal,
     /// The user's calibration file.
@@ -186,12 +189,23 @@ pub struct MotionPlusCalibration {
 }
 
 impl MotionPlusCalibration {
-    /// Nominal constants: zero at 0x8000; 80 counts (16-bit) per °/s in the
-    /// slow range (20 in 14 bits, about ±410 °/s), 16 in the fast range
-    /// (about ±2000 °/s).
+    /// Nominal constants, from real units (the three blocks Dolphin copied
+    /// from hardware and the BROAD unit's, averaged per axis): zero at 0x8000;
+    /// yaw and pitch scales below their zero, roll above, as on every real
+    /// MotionPlus; in the slow range (270 °/s block) −60.5, +71.5 and −62.5
+    /// 16-bit counts per °/s (yaw, roll, pitch), in the fast range (1200 °/s
+    /// block) −15.5, +17.1 and −15.0.
     pub const NOMINAL: Self = Self {
-        fast: GyroRange { zero: [32768.0; 3], scale: [32768.0 + 1200.0 * 16.0; 3], degrees: 1200.0 },
-        slow: GyroRange { zero: [32768.0; 3], scale: [32768.0 + 270.0 * 80.0; 3], degrees: 270.0 },
+        fast: GyroRange {
+            zero: [32768.0; 3],
+            scale: [32768.0 - 1200.0 * 15.5, 32768.0 + 1200.0 * 17.1, 32768.0 - 1200.0 * 15.0],
+            degrees: 1200.0,
+        },
+        slow: GyroRange {
+            zero: [32768.0; 3],
+            scale: [32768.0 - 270.0 * 60.5, 32768.0 + 270.0 * 71.5, 32768.0 - 270.0 * 62.5],
+            degrees: 270.0,
+        },
     };
 
     /// Parses the 32 bytes at 0xA60020: fast block at 0, slow at 0x10, each
@@ -199,16 +213,32 @@ impl MotionPlusCalibration {
     /// `degrees / 6`; CRC32 over 0x00–0x0D and 0x10–0x1D, high half at 0x0E,
     /// low half at 0x1E.
     pub fn parse(block: &[u8]) -> Result<Self, CalibrationError> {
+        let cal = Self::parse_unverified(block)?;
+        if !crc_matches(block) {
+            return Err(CalibrationError::Checksum);
+        }
+        if cal.fast.is_usable() && cal.slow.is_usable() { Ok(cal) } else { Err(CalibrationError::ZeroScale) }
+    }
+
+    /// The values of a 32-byte block without checking its CRC.
+    pub fn parse_unverified(block: &[u8]) -> Result<Self, CalibrationError> {
         if block.len() != MOTION_PLUS_CALIBRATION_LEN {
             return Err(CalibrationError::Length(block.len()));
         }
-        let stored = (u32::from(u16::from_be_bytes([block[0x0e], block[0x0f]])) << 16)
-            | u32::from(u16::from_be_bytes([block[0x1e], block[0x1f]]));
-        if crc(block) != stored {
-            return Err(CalibrationError::Checksum);
-        }
-        let cal = Self { fast: GyroRange::parse(&block[0..0x10]), slow: GyroRange::parse(&block[0x10..0x20]) };
-        if cal.fast.is_usable() && cal.slow.is_usable() { Ok(cal) } else { Err(CalibrationError::ZeroScale) }
+        Ok(Self { fast: GyroRange::parse(&block[0..0x10]), slow: GyroRange::parse(&block[0x10..0x20]) })
+    }
+
+    /// Whether the values look like a real MotionPlus's: each range's
+    /// full-scale rate within [`PLAUSIBLE_FAST_DPS`] / [`PLAUSIBLE_SLOW_DPS`],
+    /// zeros within [`PLAUSIBLE_ZERO`], and per axis the sign real units have
+    /// (yaw and pitch scales below their zero, roll above) with a sensitivity
+    /// within [`PLAUSIBLE_SLOW_COUNTS_PER_DPS`] in the slow range and a
+    /// quarter of that band in the fast range (real fast ranges are about 4.4
+    /// times less sensitive).
+    pub fn is_plausible(&self) -> bool {
+        let (lo, hi) = PLAUSIBLE_SLOW_COUNTS_PER_DPS;
+        self.slow.is_plausible(PLAUSIBLE_SLOW_DPS, (lo, hi))
+            && self.fast.is_plausible(PLAUSIBLE_FAST_DPS, (lo / 8.0, hi / 2.0))
     }
 
     /// Encodes a block with a valid CRC (the emulator's register contents).
@@ -267,6 +297,41 @@ fn nearest_raw14(target: f64) -> u16 {
         .unwrap_or(centre)
 }
 
+/// Full-scale rates, °/s, a real fast range's block can state.
+pub const PLAUSIBLE_FAST_DPS: (f64, f64) = (600.0, 3000.0);
+/// Full-scale rates, °/s, a real slow range's block can state.
+pub const PLAUSIBLE_SLOW_DPS: (f64, f64) = (120.0, 600.0);
+/// 16-bit readings a real zero-rate value lies within.
+pub const PLAUSIBLE_ZERO: (f64, f64) = (16384.0, 49152.0);
+/// Magnitude of 16-bit counts per °/s in a real slow range (real units: 57–75).
+pub const PLAUSIBLE_SLOW_COUNTS_PER_DPS: (f64, f64) = (30.0, 120.0);
+
+impl GyroRange {
+    /// Counts per °/s on axis `i`, signed (negative: scale below zero).
+    pub fn counts_per_dps(&self, i: usize) -> f64 {
+        (self.scale[i] - self.zero[i]) / self.degrees
+    }
+
+    fn is_plausible(&self, dps: (f64, f64), magnitude: (f64, f64)) -> bool {
+        let in_band = |v: f64, (lo, hi): (f64, f64)| (lo..=hi).contains(&v);
+        in_band(self.degrees, dps)
+            && (0..3).all(|i| {
+                let c = self.counts_per_dps(i) * SENSITIVITY_SIGN_YAW_ROLL_PITCH[i];
+                in_band(self.zero[i], PLAUSIBLE_ZERO) && in_band(c, magnitude)
+            })
+    }
+}
+
+/// The sign of `scale − zero` per axis on real units: yaw and pitch below
+/// their zero, roll above.
+const SENSITIVITY_SIGN_YAW_ROLL_PITCH: [f64; 3] = [-1.0, 1.0, -1.0];
+
+fn crc_matches(block: &[u8]) -> bool {
+    let stored = (u32::from(u16::from_be_bytes([block[0x0e], block[0x0f]])) << 16)
+        | u32::from(u16::from_be_bytes([block[0x1e], block[0x1f]]));
+    crc(block) == stored
+}
+
 fn crc(block: &[u8]) -> u32 {
     let mut h = crc32fast::Hasher::new();
     h.update(&block[0x00..0x0e]);
@@ -274,11 +339,18 @@ fn crc(block: &[u8]) -> u32 {
     h.finalize()
 }
 
-/// Chooses the MotionPlus calibration: the block when valid, nominal otherwise.
+/// Chooses the MotionPlus calibration: the block when valid; a block that
+/// fails its CRC but holds plausible values ([`MotionPlusCalibration::is_plausible`])
+/// as [`CalibrationSource::FactoryUnverified`]; nominal values otherwise.
 pub fn choose_motion_plus_calibration(block: Option<&[u8]>) -> (MotionPlusCalibration, CalibrationSource) {
-    match block.map(MotionPlusCalibration::parse) {
-        Some(Ok(c)) => (c, CalibrationSource::Factory),
-        _ => (MotionPlusCalibration::NOMINAL, CalibrationSource::Nominal),
+    let Some(block) = block else { return (MotionPlusCalibration::NOMINAL, CalibrationSource::Nominal) };
+    match MotionPlusCalibration::parse(block) {
+        Ok(c) => (c, CalibrationSource::Factory),
+        Err(CalibrationError::Checksum) => match MotionPlusCalibration::parse_unverified(block) {
+            Ok(c) if c.is_plausible() => (c, CalibrationSource::FactoryUnverified),
+            _ => (MotionPlusCalibration::NOMINAL, CalibrationSource::Nominal),
+        },
+        Err(_) => (MotionPlusCalibration::NOMINAL, CalibrationSource::Nominal),
     }
 }
 
@@ -380,7 +452,12 @@ mod tests {
         let mut b = hex(BROAD_MP);
         b[3] ^= 0x10;
         assert_eq!(MotionPlusCalibration::parse(&b), Err(CalibrationError::Checksum));
-        assert_eq!(choose_motion_plus_calibration(Some(&b)).1, CalibrationSource::Nominal);
+        // Still plausible (roll zero moved by 16 counts): used, unverified.
+        assert_eq!(choose_motion_plus_calibration(Some(&b)).1, CalibrationSource::FactoryUnverified);
+        // A CRC failure with a scale on the wrong side of its zero falls back.
+        let mut flipped = hex(BROAD_MP);
+        flipped[0x16] = 0xc3; // slow yaw scale 0xc379: above its zero
+        assert_eq!(choose_motion_plus_calibration(Some(&flipped)).1, CalibrationSource::Nominal);
         let mut z = MotionPlusCalibration::NOMINAL;
         z.slow.scale[1] = z.slow.zero[1];
         let zb = z.encode_block([0, 0]);
@@ -414,6 +491,83 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The three blocks in Dolphin's 2019 `MotionPlus.cpp` ("copied from real
+    /// hardware"; one in use, two commented out) and the BROAD unit's.
+    const REAL_BLOCKS: [&str; 4] = [
+        "78d97838779d2f0ccff031adc80b5e396f817b8978513360c9f537c12de9158d",
+        "79bc77a376d9306cce8a2b83c8020e7074b5798e76453822c7d6323b2d35de37",
+        "7de2805f78563104cece33f9c804632277267cb779623456c9a33a352da8a9bc",
+        BROAD_MP,
+    ];
+
+    #[test]
+    fn real_blocks_pass_their_crc_and_have_the_signs_of_real_units() {
+        for h in REAL_BLOCKS {
+            let c = MotionPlusCalibration::parse(&hex(h)).unwrap();
+            assert!(c.is_plausible(), "{h}");
+            assert_eq!((c.fast.degrees, c.slow.degrees), (1200.0, 270.0));
+            for range in [c.fast, c.slow] {
+                assert!(range.counts_per_dps(0) < 0.0 && range.counts_per_dps(2) < 0.0, "{h}: yaw/pitch");
+                assert!(range.counts_per_dps(1) > 0.0, "{h}: roll");
+            }
+            for i in [0, 2] {
+                let slow = -c.slow.counts_per_dps(i);
+                assert!((56.0..=65.0).contains(&slow), "{h}: {slow} counts per °/s");
+            }
+        }
+    }
+
+    #[test]
+    fn dolphins_first_block_by_hand() {
+        let c = MotionPlusCalibration::parse(&hex(REAL_BLOCKS[0])).unwrap();
+        assert_eq!(c.fast.zero, [30937.0, 30776.0, 30621.0]);
+        assert_eq!(c.fast.scale, [12044.0, 53232.0, 12717.0]);
+        assert_eq!(c.slow.zero, [28545.0, 31625.0, 30801.0]);
+        assert_eq!(c.slow.scale, [13152.0, 51701.0, 14273.0]);
+    }
+
+    #[test]
+    fn nominal_agrees_with_real_units_within_twelve_percent() {
+        let n = MotionPlusCalibration::NOMINAL;
+        assert!(n.is_plausible());
+        for h in REAL_BLOCKS {
+            let c = MotionPlusCalibration::parse(&hex(h)).unwrap();
+            for i in 0..3 {
+                let real = c.slow.counts_per_dps(i);
+                let nominal = n.slow.counts_per_dps(i);
+                assert!(real.signum() == nominal.signum(), "{h} axis {i}");
+                assert!((nominal / real - 1.0).abs() < 0.12, "{h} axis {i}: {nominal} vs {real}");
+            }
+        }
+    }
+
+    #[test]
+    fn nominal_and_real_blocks_give_the_same_sign_of_rate() {
+        // A reading above zero on every axis means the same rotation whether
+        // the block is real or nominal (the old nominal flipped yaw and pitch).
+        let real = MotionPlusCalibration::parse(&hex(BROAD_MP)).unwrap();
+        let raw = [9000u16; 3]; // widened 36003: above every zero
+        let a = real.rate(raw, [false; 3]);
+        let b = MotionPlusCalibration::NOMINAL.rate(raw, [false; 3]);
+        for i in 0..3 {
+            assert_eq!(a[i].signum(), b[i].signum(), "axis {i}: {a:?} vs {b:?}");
+        }
+    }
+
+    #[test]
+    fn xwiimote_eeprom_dump_accel_block_and_its_copy() {
+        // doc/eeprom.dump: 0x16..0x20 and its copy at 0x20..0x2a.
+        let block = hex("848286309f9d9f02402e");
+        let c = AccelCalibration::parse(&block).unwrap();
+        assert_eq!(c.zero, [531.0, 520.0, 536.0]);
+        assert_eq!(c.per_g, [636.0 - 531.0, 628.0 - 520.0, 638.0 - 536.0]);
+        let mut both = block.clone();
+        both.extend_from_slice(&block);
+        assert_eq!(choose_accel_calibration(&both), (c, CalibrationSource::Factory));
+        both[0] ^= 0x01;
+        assert_eq!(choose_accel_calibration(&both), (c, CalibrationSource::FactoryCopy));
     }
 
     #[test]

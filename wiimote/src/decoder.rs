@@ -84,6 +84,9 @@ pub struct DecodeCounters {
     pub invalid_gyro_frames: u64,
     /// Passthrough frames (of an extension plugged into the MotionPlus).
     pub passthrough_frames: u64,
+    /// First frames after an activation, dropped (not gyro data; expected,
+    /// so not a warning).
+    pub activation_frames: u64,
 }
 
 impl DecodeCounters {
@@ -113,6 +116,7 @@ pub struct Decoder {
     gyro_source: CalibrationSource,
     has_motion_plus_block: bool,
     link: MotionPlusLink,
+    first_frame_pending: bool,
     extension: Option<bool>,
     battery: Option<u8>,
     last_t: f64,
@@ -136,6 +140,7 @@ impl Decoder {
             gyro_source,
             has_motion_plus_block: motion_plus_block.is_some(),
             link: MotionPlusLink::Unknown,
+            first_frame_pending: false,
             extension: None,
             battery: None,
             last_t: f64::NEG_INFINITY,
@@ -237,10 +242,15 @@ impl Decoder {
         if r.error.is_some() || r.offset != (motion_plus::ACTIVE_ID_ADDRESS & 0xffff) as u16 || r.size != 6 {
             return;
         }
-        self.link = match MotionPlusMode::from_active_id(r.bytes()) {
+        let link = match MotionPlusMode::from_active_id(r.bytes()) {
             Some(mode) => MotionPlusLink::Active(mode),
             None => MotionPlusLink::Inactive,
         };
+        if matches!(link, MotionPlusLink::Active(_)) && !matches!(self.link, MotionPlusLink::Active(_)) {
+            // Just activated (or found active): its first frame is not gyro data.
+            self.first_frame_pending = true;
+        }
+        self.link = link;
     }
 
     /// In which mode extension bytes are MotionPlus frames: when the stream
@@ -260,6 +270,10 @@ impl Decoder {
     fn gyro_of(&mut self, ext: &[u8]) -> Option<([f64; 3], [bool; 3], bool)> {
         let mode = self.frames_mode()?;
         if ext.len() < 6 {
+            return None;
+        }
+        if std::mem::take(&mut self.first_frame_pending) {
+            self.counters.activation_frames += 1;
             return None;
         }
         match motion_plus::decode_frame(ext, mode) {
@@ -321,15 +335,39 @@ mod tests {
         id.resize(22, 0);
         d.feed(0.0, &id);
         assert_eq!(d.link(), MotionPlusLink::Active(MotionPlusMode::NunchukPassthrough));
-        // a passthrough frame is counted, not decoded as gyro
+        // the first frame after activation is dropped; a passthrough frame is counted, not decoded as gyro
         let mut r = hex("35000082859980808080810c");
         r.resize(22, 0);
+        d.feed(0.005, &r);
         let Some(Decoded::Sample(s)) = d.feed(0.01, &r) else { panic!() };
         assert!(s.gyro.is_none());
         assert_eq!(d.counters().passthrough_frames, 1);
         // status with no extension: the MotionPlus is gone
         d.feed(0.02, &hex("20000000000090"));
         assert_eq!(d.link(), MotionPlusLink::Inactive);
+    }
+
+    #[test]
+    fn the_first_frame_after_activation_is_dropped() {
+        let mut d = broad_decoder();
+        d.feed(0.0, &hex("200000020000b0"));
+        // The built-in MotionPlus of a Wii Remote Plus answers active.
+        let mut id = vec![0x21, 0, 0, 0x50, 0x00, 0xfa, 0x01, 0, 0xa4, 0x20, 0x04, 0x05];
+        id.resize(22, 0);
+        d.feed(0.01, &id);
+        assert_eq!(d.link(), MotionPlusLink::Active(MotionPlusMode::Standalone));
+        // Dolphin's example of that first frame: it would decode as gyro.
+        let mut first = hex("356040828599814646b60002");
+        first.resize(22, 0);
+        assert!(matches!(motion_plus::decode_frame(&first[6..12], MotionPlusMode::Standalone), Frame::Gyro(_)));
+        let Some(Decoded::Sample(s)) = d.feed(0.02, &first) else { panic!() };
+        assert!(s.gyro.is_none() && s.motion_plus);
+        let Some(Decoded::Sample(s)) = d.feed(0.03, &hex("3560408285997e513a7f828200000000000000000000")) else {
+            panic!()
+        };
+        assert!(s.gyro.is_some());
+        let c = d.counters();
+        assert_eq!((c.activation_frames, c.invalid_gyro_frames, c.skipped()), (1, 0, 0));
     }
 
     #[test]

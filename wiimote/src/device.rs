@@ -11,7 +11,7 @@ use crate::calibration::{
     UserCalibration,
 };
 use crate::decoder::{DecodeCounters, Decoded, Decoder, Sample};
-use crate::motion_plus::{self, MotionPlusMode};
+use crate::motion_plus::{self, MotionPlusId, MotionPlusMode};
 use crate::protocol::{AddressSpace, MAX_REPORT_LEN, OutputReport, RemoteError, StatusReport, id, mode};
 use crate::transport::Transport;
 use crate::{Error, Result};
@@ -38,8 +38,15 @@ pub struct Config {
     pub activation_checks: u32,
     /// Activation attempts before running without gyro (default 3).
     pub activation_attempts: u32,
-    /// Player LEDs to light (default LED 1).
+    /// Player LEDs to light while streaming (default LED 1); they blink
+    /// during a set-up that takes longer than `blink_period`.
     pub leds: u8,
+    /// Seconds between LED toggles during set-up (default 0.25).
+    pub blink_period: f64,
+    /// Seconds of rumble once connected (default 0.15; 0 for none).
+    pub connect_rumble: f64,
+    /// Seconds between battery reads (default 10).
+    pub battery_interval: f64,
     /// The user's calibration (`chahan calibrate`), overriding the factory
     /// accelerometer values.
     pub user_calibration: Option<UserCalibration>,
@@ -57,6 +64,9 @@ impl Default for Config {
             activation_checks: 6,
             activation_attempts: 3,
             leds: 0b0001,
+            blink_period: 0.25,
+            connect_rumble: 0.15,
+            battery_interval: 10.0,
             user_calibration: None,
         }
     }
@@ -112,6 +122,13 @@ pub enum Event {
         /// The new state.
         state: MotionPlusState,
     },
+    /// The remote came back after dropping out, and was set up anew.
+    Reconnected {
+        /// Transport clock, seconds.
+        t: f64,
+        /// Seconds it was away.
+        gap: f64,
+    },
     /// Something the user should know (a fallback taken, a retry exhausted).
     Warning {
         /// Transport clock, seconds.
@@ -154,6 +171,17 @@ enum Setup {
     Done,
 }
 
+/// What a probing register read found.
+enum Probe {
+    /// Six bytes came back.
+    Found(Vec<u8>),
+    /// The remote answered that nothing is there (NACK, no such address).
+    Nothing,
+    /// No answer (timeout) or busy: nothing may be concluded, so nothing may
+    /// be written (a 0x55 to 0xA400F0 would deactivate an active MotionPlus).
+    NoAnswer,
+}
+
 /// Whether a NACK answer is worth asking again.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum OnNack {
@@ -184,6 +212,12 @@ pub struct Wiimote<T: Transport> {
     next_probe: f64,
     last_gyro: f64,
     warned_passthrough: bool,
+    warned_battery: bool,
+    next_battery: f64,
+    leds_lit: bool,
+    next_blink: f64,
+    user_rumble: bool,
+    rumble_off_at: Option<f64>,
 }
 
 impl<T: Transport> Wiimote<T> {
@@ -212,10 +246,42 @@ impl<T: Transport> Wiimote<T> {
             next_probe: 0.0,
             last_gyro: 0.0,
             warned_passthrough: false,
+            warned_battery: false,
+            next_battery: 0.0,
+            leds_lit: false,
+            next_blink: 0.0,
+            user_rumble: false,
+            rumble_off_at: None,
             config,
         };
         w.run_setup(Setup::RequestStatus)?;
+        w.rumble_pulse()?;
         Ok(w)
+    }
+
+    /// After [`Error::Disconnected`]: waits up to `timeout` for the remote to
+    /// come back ([`Transport::reopen`], tried every second), then sets it
+    /// up anew and queues [`Event::Reconnected`]. [`Error::Disconnected`] if
+    /// it did not come back in time.
+    pub fn reconnect(&mut self, timeout: Duration) -> Result<()> {
+        let lost = self.transport.now();
+        let give_up = lost + timeout.as_secs_f64();
+        loop {
+            let Some(left) = self.left_until(give_up) else { return Err(Error::Disconnected) };
+            match self.transport.reopen(left.min(Duration::from_secs(1))) {
+                Ok(()) => break,
+                Err(Error::Disconnected) => {}
+                Err(e) => return Err(e),
+            }
+        }
+        self.pending = None;
+        self.leds_lit = false;
+        self.set_motion_plus(MotionPlusState::Absent);
+        self.run_setup(Setup::RequestStatus)?;
+        self.rumble_pulse()?;
+        let t = self.transport.now();
+        self.events.push_back(Event::Reconnected { t, gap: t - lost });
+        Ok(())
     }
 
     /// What the handshake learnt.
@@ -250,8 +316,51 @@ impl<T: Transport> Wiimote<T> {
 
     /// Turns rumble on or off (carried in every output report from now on).
     pub fn set_rumble(&mut self, on: bool) -> Result<()> {
+        self.user_rumble = on;
+        self.rumble_off_at = None;
         self.rumble = on;
         self.send(&OutputReport::Leds(self.config.leds))
+    }
+
+    /// The short rumble that says "connected" (`Config::connect_rumble`).
+    fn rumble_pulse(&mut self) -> Result<()> {
+        if self.config.connect_rumble <= 0.0 || self.user_rumble {
+            return Ok(());
+        }
+        self.rumble = true;
+        self.rumble_off_at = Some(self.transport.now() + self.config.connect_rumble);
+        self.send(&OutputReport::Leds(self.config.leds))
+    }
+
+    /// Ends the connection rumble and asks for the battery level when due.
+    fn housekeeping(&mut self, now: f64) -> Result<()> {
+        if self.rumble_off_at.is_some_and(|t| now >= t) {
+            self.rumble_off_at = None;
+            self.rumble = self.user_rumble;
+            self.send(&OutputReport::Leds(self.config.leds))?;
+        }
+        if now >= self.next_battery {
+            self.next_battery = now + self.config.battery_interval;
+            self.send(&OutputReport::StatusRequest)?;
+        }
+        Ok(())
+    }
+
+    /// During set-up: toggles the LEDs every `blink_period`; at its end they
+    /// are lit steadily.
+    fn blink(&mut self, done: bool) -> Result<()> {
+        let now = self.transport.now();
+        if done {
+            if !self.leds_lit {
+                self.leds_lit = true;
+                self.send(&OutputReport::Leds(self.config.leds))?;
+            }
+        } else if now >= self.next_blink {
+            self.next_blink = now + self.config.blink_period;
+            self.leds_lit = !self.leds_lit;
+            self.send(&OutputReport::Leds(if self.leds_lit { self.config.leds } else { 0 }))?;
+        }
+        Ok(())
     }
 
     /// The next event, waiting at most `timeout`. `Ok(None)` when nothing
@@ -273,6 +382,7 @@ impl<T: Transport> Wiimote<T> {
     /// MotionPlus watchdog, and the periodic re-probe.
     fn maintain(&mut self) -> Result<()> {
         let now = self.transport.now();
+        self.housekeeping(now)?;
         if let MotionPlusState::Active(_) = self.motion_plus {
             if now - self.last_gyro > self.config.motion_plus_timeout {
                 self.set_motion_plus(MotionPlusState::Missing);
@@ -295,6 +405,9 @@ impl<T: Transport> Wiimote<T> {
     fn run_setup(&mut self, mut state: Setup) -> Result<()> {
         self.in_setup = true;
         let result = loop {
+            if let Err(e) = self.blink(state == Setup::Done) {
+                break Err(e);
+            }
             if state == Setup::Done {
                 break Ok(());
             }
@@ -311,8 +424,8 @@ impl<T: Transport> Wiimote<T> {
     fn advance(&mut self, state: Setup) -> Result<Setup> {
         Ok(match state {
             Setup::RequestStatus => {
-                self.send(&OutputReport::Leds(self.config.leds))?;
                 let s = self.request_status()?;
+                self.next_battery = self.transport.now() + self.config.battery_interval;
                 self.info.extension = s.extension;
                 Setup::ReadAccelCalibration
             }
@@ -323,8 +436,7 @@ impl<T: Transport> Wiimote<T> {
             Setup::ProbeMotionPlus => self.probe_motion_plus()?,
             Setup::ReadMotionPlusCalibration => {
                 self.read_motion_plus_calibration()?;
-                let mode =
-                    if self.info.extension { MotionPlusMode::NunchukPassthrough } else { MotionPlusMode::Standalone };
+                let mode = self.passthrough_mode()?;
                 Setup::ActivateMotionPlus { mode, attempt: 1 }
             }
             Setup::ActivateMotionPlus { mode, attempt } => {
@@ -386,22 +498,51 @@ impl<T: Transport> Wiimote<T> {
     }
 
     /// Looks for an inactive MotionPlus at 0xA600FA, then for an active one at
-    /// 0xA400FA.
+    /// 0xA400FA. A read that got no answer or a busy one stops the probe
+    /// there without any write (it is tried again at the next re-probe).
     fn probe_motion_plus(&mut self) -> Result<Setup> {
         self.next_probe = self.transport.now() + self.config.reprobe_interval;
-        let inactive = self.read_optional(motion_plus::INACTIVE_ID_ADDRESS, 6)?;
-        if inactive.as_deref() == Some(&motion_plus::INACTIVE_ID[..]) {
-            return Ok(Setup::ReadMotionPlusCalibration);
+        match self.probe(motion_plus::INACTIVE_ID_ADDRESS)? {
+            Probe::Found(id) if MotionPlusId::parse(&id).is_some_and(|m| m.active.is_none()) => {
+                return Ok(Setup::ReadMotionPlusCalibration);
+            }
+            Probe::NoAnswer => return Ok(Setup::SetReportingMode),
+            Probe::Found(_) | Probe::Nothing => {}
         }
-        let active = self.read_optional(motion_plus::ACTIVE_ID_ADDRESS, 6)?;
-        if let Some(mode) = active.as_deref().and_then(MotionPlusMode::from_active_id) {
-            self.mark_active(mode);
-            return Ok(Setup::SetReportingMode);
+        match self.probe(motion_plus::ACTIVE_ID_ADDRESS)? {
+            Probe::Found(id) => {
+                if let Some(mode) = MotionPlusMode::from_active_id(&id) {
+                    self.mark_active(mode);
+                    return Ok(Setup::SetReportingMode);
+                }
+            }
+            Probe::Nothing => {}
+            Probe::NoAnswer => return Ok(Setup::SetReportingMode),
         }
         if matches!(self.motion_plus, MotionPlusState::Active(_)) {
             self.set_motion_plus(MotionPlusState::Missing);
         }
         Ok(Setup::InitExtension)
+    }
+
+    /// The mode to activate an inactive MotionPlus in: standalone with the
+    /// port free; with an extension plugged into it, that extension (visible
+    /// at 0xA4 while the MotionPlus is inactive, so initialising it cannot
+    /// deactivate anything) is identified: a Classic Controller gets 0x07,
+    /// anything else (a Nunchuk) 0x05.
+    fn passthrough_mode(&mut self) -> Result<MotionPlusMode> {
+        if !self.info.extension {
+            return Ok(MotionPlusMode::Standalone);
+        }
+        let initialised = self.write_register(0xA400F0, &[0x55]).and_then(|()| self.write_register(0xA400FB, &[0x00]));
+        if let Err(e) = initialised {
+            fatal(e)?;
+            return Ok(MotionPlusMode::NunchukPassthrough);
+        }
+        Ok(match self.probe(motion_plus::ACTIVE_ID_ADDRESS)? {
+            Probe::Found(id) if id.get(4..6) == Some(&[0x01, 0x01][..]) => MotionPlusMode::ClassicPassthrough,
+            _ => MotionPlusMode::NunchukPassthrough,
+        })
     }
 
     fn read_motion_plus_calibration(&mut self) -> Result<()> {
@@ -415,8 +556,14 @@ impl<T: Transport> Wiimote<T> {
             Ok(block) => {
                 self.decoder.set_motion_plus_block(&block);
                 self.info.motion_plus_source = self.decoder.motion_plus_calibration().1;
-                if self.info.motion_plus_source == CalibrationSource::Nominal {
-                    self.warn("the MotionPlus calibration block fails its CRC; using nominal gyro constants");
+                match self.info.motion_plus_source {
+                    CalibrationSource::Nominal => self.warn(
+                        "the MotionPlus calibration block is implausible (a zero scale, or values no real unit has); using nominal gyro constants",
+                    ),
+                    CalibrationSource::FactoryUnverified => self.warn(
+                        "the MotionPlus calibration block fails its CRC but its values are plausible; using it",
+                    ),
+                    _ => {}
                 }
                 self.info.motion_plus_block = Some(block);
             }
@@ -429,7 +576,7 @@ impl<T: Transport> Wiimote<T> {
     fn verify_motion_plus(&mut self, mode: MotionPlusMode, attempt: u32, check: u32) -> Result<Setup> {
         self.wait(self.config.activation_wait)?;
         let id = self.read_optional(motion_plus::ACTIVE_ID_ADDRESS, 6)?;
-        if id.as_deref() == Some(&mode.active_id()[..]) {
+        if id.as_deref().and_then(MotionPlusMode::from_active_id) == Some(mode) {
             self.mark_active(mode);
             return Ok(Setup::SetReportingMode);
         }
@@ -486,6 +633,7 @@ impl<T: Transport> Wiimote<T> {
             Decoded::Status(report) => {
                 let t = self.transport.now();
                 self.info.battery = Some(report.battery);
+                self.check_battery(&report);
                 let changed = report.extension != self.info.extension;
                 self.info.extension = report.extension;
                 self.events.push_back(Event::Status { t, report });
@@ -498,6 +646,20 @@ impl<T: Transport> Wiimote<T> {
                 }
             }
             Decoded::ReadData(_) | Decoded::Ack(_) => {}
+        }
+    }
+
+    /// Warns once when the remote says its battery is low (again after it
+    /// recovered, e.g. new batteries).
+    fn check_battery(&mut self, report: &StatusReport) {
+        if report.battery_low && !self.warned_battery {
+            self.warned_battery = true;
+            self.warn(&format!(
+                "the Wii Remote's battery is low ({} %); replace the batteries soon",
+                battery_percent(report.battery)
+            ));
+        } else if !report.battery_low {
+            self.warned_battery = false;
         }
     }
 
@@ -632,6 +794,18 @@ impl<T: Transport> Wiimote<T> {
         })
     }
 
+    /// A 6-byte identifier read, telling "nothing there" from "no answer".
+    fn probe(&mut self, address: u32) -> Result<Probe> {
+        match self.read_memory(AddressSpace::Register, address, 6, OnNack::Fail) {
+            Ok(b) => Ok(Probe::Found(b)),
+            Err(Error::Remote { code: RemoteError::Nack | RemoteError::BadAddress | RemoteError::InvalidSpace, .. }) => {
+                Ok(Probe::Nothing)
+            }
+            Err(Error::Timeout { .. } | Error::Remote { .. }) => Ok(Probe::NoAnswer),
+            Err(e) => Err(e),
+        }
+    }
+
     /// A register read where "nothing there" (NACK, bad address) is an answer.
     fn read_optional(&mut self, address: u32, size: u16) -> Result<Option<Vec<u8>>> {
         match self.read_memory(AddressSpace::Register, address, size, OnNack::Fail) {
@@ -661,6 +835,11 @@ fn fatal(e: Error) -> Result<()> {
         Error::Disconnected | Error::Hid(_) => Err(e),
         _ => Ok(()),
     }
+}
+
+/// A battery level as a percentage of what a fresh set reads (0xC8).
+pub fn battery_percent(level: u8) -> u32 {
+    (u32::from(level) * 100 / 0xC8).min(100)
 }
 
 /// A factory-format block holding the nominal values (for a recording's

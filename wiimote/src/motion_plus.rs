@@ -2,7 +2,8 @@
 
 /// Register written with 0x55 to initialise the inactive MotionPlus.
 pub const INIT_ADDRESS: u32 = 0xA600F0;
-/// Register whose write activates it (0x04 standalone, 0x05 Nunchuk passthrough).
+/// Register whose write activates it (0x04 standalone, 0x05 Nunchuk
+/// passthrough, 0x07 Classic Controller passthrough).
 pub const ACTIVATE_ADDRESS: u32 = 0xA600FE;
 /// Register written with 0x55 to deactivate an active MotionPlus (it then
 /// appears at 0xA6 again).
@@ -11,8 +12,54 @@ pub const DEACTIVATE_ADDRESS: u32 = 0xA400F0;
 pub const INACTIVE_ID_ADDRESS: u32 = 0xA600FA;
 /// Identifier of the active extension (the MotionPlus once activated).
 pub const ACTIVE_ID_ADDRESS: u32 = 0xA400FA;
-/// The identifier an inactive MotionPlus answers with.
+/// The identifier an inactive MotionPlus accessory answers with (a Wii
+/// Remote Plus's built-in one has 0x01 in byte 0).
 pub const INACTIVE_ID: [u8; 6] = [0x00, 0x00, 0xA6, 0x20, 0x00, 0x05];
+
+/// Byte 5 of every MotionPlus identifier.
+const MOTION_PLUS_TYPE: u8 = 0x05;
+/// Byte 2 of an inactive MotionPlus's identifier.
+const INACTIVE_MARK: u8 = 0xA6;
+/// Byte 2 of an active one's.
+const ACTIVE_MARK: u8 = 0xA4;
+
+/// A MotionPlus identifier (the 6 bytes at 0x..FA), read as Dolphin, the
+/// Linux kernel and wiiuse read it: byte 5 is 0x05 on every MotionPlus;
+/// byte 2 is 0xA6 while inactive, 0xA4 once active; byte 4 is the mode of an
+/// active one; byte 0 is 0x01 on one built into a Wii Remote Plus.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MotionPlusId {
+    /// Built into the remote (a Wii Remote Plus, RVL-CNT-01-TR).
+    pub built_in: bool,
+    /// The mode, when active; `None` while inactive.
+    pub active: Option<MotionPlusMode>,
+}
+
+impl MotionPlusId {
+    /// Reads an identifier; `None` if it is not a MotionPlus's (another
+    /// extension, too short, or an active one in a mode this driver does not know).
+    pub fn parse(id: &[u8]) -> Option<Self> {
+        let id = id.get(..6)?;
+        if id[5] != MOTION_PLUS_TYPE {
+            return None;
+        }
+        let built_in = id[0] == 0x01;
+        match id[2] {
+            INACTIVE_MARK => Some(Self { built_in, active: None }),
+            ACTIVE_MARK => MotionPlusMode::from_byte(id[4]).map(|m| Self { built_in, active: Some(m) }),
+            _ => None,
+        }
+    }
+
+    /// The identifier bytes (the emulator's registers).
+    pub fn encode(&self) -> [u8; 6] {
+        let (mark, mode) = match self.active {
+            None => (INACTIVE_MARK, 0x00),
+            Some(m) => (ACTIVE_MARK, m.activation_byte()),
+        };
+        [u8::from(self.built_in), 0x00, mark, 0x20, mode, MOTION_PLUS_TYPE]
+    }
+}
 
 /// How the MotionPlus is activated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -22,6 +69,8 @@ pub enum MotionPlusMode {
     Standalone,
     /// Gyro frames interleaved with the Nunchuk plugged into it (0x05).
     NunchukPassthrough,
+    /// Gyro frames interleaved with the Classic Controller plugged into it (0x07).
+    ClassicPassthrough,
 }
 
 impl MotionPlusMode {
@@ -30,17 +79,31 @@ impl MotionPlusMode {
         match self {
             Self::Standalone => 0x04,
             Self::NunchukPassthrough => 0x05,
+            Self::ClassicPassthrough => 0x07,
         }
     }
 
-    /// The identifier the active MotionPlus answers with at 0xA400FA.
-    pub fn active_id(self) -> [u8; 6] {
-        [0x00, 0x00, 0xA4, 0x20, self.activation_byte(), 0x05]
+    /// The mode of an activation byte (byte 4 of an active identifier).
+    pub fn from_byte(b: u8) -> Option<Self> {
+        [Self::Standalone, Self::NunchukPassthrough, Self::ClassicPassthrough]
+            .into_iter()
+            .find(|m| m.activation_byte() == b)
     }
 
-    /// The mode an identifier read at 0x..FA stands for, if it is an active MotionPlus.
+    /// Whether frames of the plugged extension are interleaved with the gyro's.
+    pub fn is_passthrough(self) -> bool {
+        self != Self::Standalone
+    }
+
+    /// The identifier an active MotionPlus accessory answers with at 0xA400FA.
+    pub fn active_id(self) -> [u8; 6] {
+        MotionPlusId { built_in: false, active: Some(self) }.encode()
+    }
+
+    /// The mode an identifier read at 0x..FA stands for, if it is an active
+    /// MotionPlus (accessory or built in).
     pub fn from_active_id(id: &[u8]) -> Option<Self> {
-        [Self::Standalone, Self::NunchukPassthrough].into_iter().find(|m| id == m.active_id())
+        MotionPlusId::parse(id).and_then(|m| m.active)
     }
 }
 
@@ -101,14 +164,12 @@ pub fn decode_frame(b: &[u8], mode: MotionPlusMode) -> Frame {
         return Frame::Invalid;
     }
     if b[5] & 0x02 == 0 {
-        return match mode {
-            MotionPlusMode::NunchukPassthrough => {
-                let mut p = [0u8; 6];
-                p.copy_from_slice(b);
-                Frame::Passthrough(p)
-            }
-            MotionPlusMode::Standalone => Frame::Invalid,
-        };
+        if !mode.is_passthrough() {
+            return Frame::Invalid;
+        }
+        let mut p = [0u8; 6];
+        p.copy_from_slice(b);
+        return Frame::Passthrough(p);
     }
     let hi = |x: u8| u16::from(x >> 2) << 8;
     Frame::Gyro(GyroFrame {
@@ -173,5 +234,45 @@ mod tests {
             Some(MotionPlusMode::NunchukPassthrough)
         );
         assert_eq!(MotionPlusMode::from_active_id(&INACTIVE_ID), None);
+    }
+
+    fn id(bytes: [u8; 6]) -> Option<MotionPlusId> {
+        MotionPlusId::parse(&bytes)
+    }
+
+    #[test]
+    fn identifiers_as_the_peers_read_them() {
+        // A Wii Remote Plus's built-in MotionPlus, inactive.
+        assert_eq!(id([0x01, 0x00, 0xA6, 0x20, 0x00, 0x05]), Some(MotionPlusId { built_in: true, active: None }));
+        // An accessory, inactive, byte 4 left at 0x04 by an earlier activation.
+        assert_eq!(id([0x00, 0x00, 0xA6, 0x20, 0x04, 0x05]), Some(MotionPlusId { built_in: false, active: None }));
+        // Built in, active alone.
+        assert_eq!(
+            id([0x01, 0x00, 0xA4, 0x20, 0x04, 0x05]),
+            Some(MotionPlusId { built_in: true, active: Some(MotionPlusMode::Standalone) })
+        );
+        // An accessory, active with a Classic Controller passing through.
+        assert_eq!(
+            id([0x00, 0x00, 0xA4, 0x20, 0x07, 0x05]),
+            Some(MotionPlusId { built_in: false, active: Some(MotionPlusMode::ClassicPassthrough) })
+        );
+        assert_eq!(MotionPlusMode::from_active_id(&[0x01, 0x00, 0xA4, 0x20, 0x05, 0x05]), Some(MotionPlusMode::NunchukPassthrough));
+        // Not a MotionPlus: a Nunchuk, a Classic Controller, a short read, an unknown mode.
+        assert_eq!(id([0x00, 0x00, 0xA4, 0x20, 0x00, 0x00]), None);
+        assert_eq!(id([0x00, 0x00, 0xA4, 0x20, 0x01, 0x01]), None);
+        assert_eq!(MotionPlusId::parse(&[0x00, 0x00, 0xA6, 0x20, 0x00]), None);
+        assert_eq!(id([0x00, 0x00, 0xA4, 0x20, 0x06, 0x05]), None);
+        for m in [None, Some(MotionPlusMode::Standalone), Some(MotionPlusMode::ClassicPassthrough)] {
+            for built_in in [false, true] {
+                let v = MotionPlusId { built_in, active: m };
+                assert_eq!(MotionPlusId::parse(&v.encode()), Some(v));
+            }
+        }
+    }
+
+    #[test]
+    fn classic_passthrough_frames_are_not_gyro() {
+        let classic = [0x9f, 0x60, 0x10, 0x00, 0xff, 0xfc];
+        assert_eq!(decode_frame(&classic, MotionPlusMode::ClassicPassthrough), Frame::Passthrough(classic));
     }
 }

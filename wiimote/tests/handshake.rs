@@ -50,13 +50,19 @@ fn clean_handshake_streams_gyro_at_100_hz() {
     assert_eq!(w.info().accel_block.len(), 10);
     assert_eq!(w.info().motion_plus_block.as_ref().map(Vec::len), Some(32));
     assert_eq!(w.transport_mut().reporting_mode(), Some(0x35));
-    assert_eq!(w.transport_mut().leds_and_rumble(), (0b0001, false));
+    // LED 1 lit, and a short rumble that says "connected"…
+    assert_eq!(w.transport_mut().leds_and_rumble(), (0b0001, true));
     let start = w.now();
     let s = samples(&run_until(&mut w, start + 2.0).unwrap());
+    // … which is over well before two seconds.
+    assert_eq!(w.transport_mut().leds_and_rumble(), (0b0001, false));
     assert!((195..=205).contains(&s.len()), "{} samples in 2 s", s.len());
-    assert!(s.iter().all(|s| s.gyro.is_some() && s.accel.is_some() && s.motion_plus));
+    // The first frame after activation is not gyro data: dropped, every other one decodes.
+    assert!(s[0].gyro.is_none() && s[0].motion_plus);
+    assert!(s[1..].iter().all(|s| s.gyro.is_some() && s.accel.is_some() && s.motion_plus));
     assert!(s.windows(2).all(|p| p[1].t > p[0].t));
     assert_eq!(w.counters().skipped(), 0);
+    assert_eq!(w.counters().activation_frames, 1);
 }
 
 #[test]
@@ -147,12 +153,23 @@ fn corrupt_accelerometer_blocks_fall_back_in_order() {
 }
 
 #[test]
-fn corrupt_motion_plus_block_uses_nominal_constants() {
+fn a_motion_plus_block_failing_its_crc_but_plausible_is_used_with_a_warning() {
     let mut w = connect(with_faults(Faults { corrupt_motion_plus_block: true, ..Faults::default() })).unwrap();
+    assert_eq!(w.info().motion_plus_source, CalibrationSource::FactoryUnverified);
+    assert_eq!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone));
+    let ev = run_until(&mut w, 0.5).unwrap();
+    assert!(warnings(&ev).iter().any(|m| m.contains("CRC") && m.contains("plausible")));
+}
+
+#[test]
+fn an_implausible_motion_plus_block_uses_nominal_constants() {
+    let mut config = with_faults(Faults { corrupt_motion_plus_block: true, ..Faults::default() });
+    config.gyro_block.copy_within(0x16..0x18, 0x10); // slow yaw zero = its scale
+    let mut w = connect(config).unwrap();
     assert_eq!(w.info().motion_plus_source, CalibrationSource::Nominal);
     assert_eq!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone));
     let ev = run_until(&mut w, 0.5).unwrap();
-    assert!(warnings(&ev).iter().any(|m| m.contains("CRC")));
+    assert!(warnings(&ev).iter().any(|m| m.contains("implausible") && m.contains("nominal")));
 }
 
 #[test]

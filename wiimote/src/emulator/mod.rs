@@ -1,5 +1,7 @@
 //! A software Wii Remote with MotionPlus that speaks the protocol byte for
-//! byte: EEPROM and register memory with valid calibration blocks, the
+//! byte, as either model ([`RemoteModel`]: the original remote with a
+//! MotionPlus accessory, or the Wii Remote Plus with it built in): EEPROM and
+//! register memory with calibration blocks copied from real units, the
 //! MotionPlus activation with its delay and identifier change, status
 //! reports on extension changes, and continuous data at 100 Hz in the
 //! requested mode, driven by a [`MotionSource`] with 10-/14-bit
@@ -20,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::calibration::{AccelCalibration, G, MotionPlusCalibration};
-use crate::motion_plus::{self, GyroFrame, MotionPlusMode};
+use crate::motion_plus::{self, GyroFrame, MotionPlusId, MotionPlusMode};
 use crate::protocol::{self, AddressSpace, OutputReport, RemoteError, data_layout, encode_core, id};
 use crate::transport::Transport;
 use crate::{Error, Result};
@@ -46,6 +48,11 @@ pub struct Faults {
     pub silent_reads: u32,
     /// The next N writes are answered busy (code 4).
     pub busy_writes: u32,
+    /// The next N memory reads are answered busy (code 4).
+    pub busy_reads: u32,
+    /// Memory-read replies (0x21) are cut after their data, as some
+    /// third-party remotes send them, instead of padded to 22 bytes.
+    pub short_read_replies: bool,
     /// The MotionPlus ignores this many activation writes.
     pub ignored_activations: u32,
     /// The first accelerometer block's checksum is wrong.
@@ -60,7 +67,62 @@ pub struct Faults {
     pub replug_at: Option<f64>,
     /// The link is lost at this time.
     pub disconnect_at: Option<f64>,
+    /// … and the remote can be reached again from this time (its state is
+    /// then a freshly switched-on remote's: MotionPlus inactive, no reporting).
+    pub reconnect_at: Option<f64>,
 }
+
+/// Which Wii Remote is emulated.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum RemoteModel {
+    /// The original remote, RVL-CNT-01 (product 0x0306), with a MotionPlus
+    /// accessory in its port.
+    #[default]
+    RvlCnt01,
+    /// The Wii Remote Plus, RVL-CNT-01-TR (product 0x0330): MotionPlus built
+    /// in (identifier byte 0 is 0x01), the extension port free.
+    RvlCnt01Tr,
+}
+
+impl RemoteModel {
+    /// The product id the model reports.
+    pub fn product_id(self) -> u16 {
+        match self {
+            Self::RvlCnt01 => protocol::PRODUCT_RVL_CNT_01,
+            Self::RvlCnt01Tr => protocol::PRODUCT_RVL_CNT_01_TR,
+        }
+    }
+
+    /// Whether the MotionPlus is built in.
+    pub fn built_in_motion_plus(self) -> bool {
+        self == Self::RvlCnt01Tr
+    }
+
+    /// The MotionPlus calibration block of the emulated unit: one of the
+    /// blocks Dolphin copied from real hardware, per model (yaw and pitch
+    /// scales below their zero, roll above, as on real units).
+    pub fn motion_plus_block(self) -> [u8; 32] {
+        match self {
+            Self::RvlCnt01 => REAL_MOTION_PLUS_BLOCK_A,
+            Self::RvlCnt01Tr => REAL_MOTION_PLUS_BLOCK_C,
+        }
+    }
+}
+
+/// A MotionPlus calibration block from real hardware (Dolphin's 2019
+/// `MotionPlus.cpp`, the block in use).
+const REAL_MOTION_PLUS_BLOCK_A: [u8; 32] = [
+    0x78, 0xd9, 0x78, 0x38, 0x77, 0x9d, 0x2f, 0x0c, 0xcf, 0xf0, 0x31, 0xad, 0xc8, 0x0b, 0x5e, 0x39, 0x6f, 0x81,
+    0x7b, 0x89, 0x78, 0x51, 0x33, 0x60, 0xc9, 0xf5, 0x37, 0xc1, 0x2d, 0xe9, 0x15, 0x8d,
+];
+/// Another (the second of the two commented out there).
+const REAL_MOTION_PLUS_BLOCK_C: [u8; 32] = [
+    0x7d, 0xe2, 0x80, 0x5f, 0x78, 0x56, 0x31, 0x04, 0xce, 0xce, 0x33, 0xf9, 0xc8, 0x04, 0x63, 0x22, 0x77, 0x26,
+    0x7c, 0xb7, 0x79, 0x62, 0x34, 0x56, 0xc9, 0xa3, 0x3a, 0x35, 0x2d, 0xa8, 0xa9, 0xbc,
+];
+/// The first MotionPlus frame after activation: not gyro data (Dolphin
+/// documents it; byte 4 carries the extension bit).
+const FIRST_FRAME_AFTER_ACTIVATION: [u8; 6] = [0x81, 0x46, 0x46, 0xb6, 0x00, 0x02];
 
 /// The emulated unit: calibration, sensor imperfections, timing.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,8 +133,13 @@ pub struct EmulatorConfig {
     pub motion_plus: bool,
     /// A Nunchuk is plugged in (into the MotionPlus, if there is one).
     pub nunchuk: bool,
-    /// Product id reported (0x0306 or 0x0330).
-    pub product_id: u16,
+    /// A Classic Controller is plugged in instead (into the MotionPlus, if there is one).
+    pub classic: bool,
+    /// The MotionPlus is already active when the driver connects (another
+    /// program left it so).
+    pub motion_plus_active_at_start: bool,
+    /// Which remote (product id, built-in MotionPlus).
+    pub model: RemoteModel,
     /// Accelerometer raw zero-g readings.
     pub accel_zero: [u16; 3],
     /// Accelerometer raw 1 g readings.
@@ -81,8 +148,8 @@ pub struct EmulatorConfig {
     pub accel_range_g: f64,
     /// Accelerometer noise, g (standard deviation).
     pub accel_noise_g: f64,
-    /// The MotionPlus calibration block's contents.
-    pub gyro_calibration: MotionPlusCalibration,
+    /// The MotionPlus calibration block (32 bytes at 0xA60020, as stored).
+    pub gyro_block: [u8; 32],
     /// The unit's true zero-rate offset in the remote frame, rad/s (a real
     /// MotionPlus sits several °/s away from its block's zero).
     pub gyro_bias: [f64; 3],
@@ -104,19 +171,25 @@ pub struct EmulatorConfig {
 
 impl Default for EmulatorConfig {
     fn default() -> Self {
-        let mut gyro = MotionPlusCalibration::NOMINAL;
-        gyro.slow.zero = [32768.0 + 120.0, 32768.0 - 88.0, 32768.0 + 36.0];
-        gyro.fast.zero = gyro.slow.zero;
+        Self::for_model(RemoteModel::default())
+    }
+}
+
+impl EmulatorConfig {
+    /// A unit of the given model, otherwise the defaults.
+    pub fn for_model(model: RemoteModel) -> Self {
         Self {
             seed: 1,
             motion_plus: true,
             nunchuk: false,
-            product_id: protocol::PRODUCT_RVL_CNT_01,
+            classic: false,
+            motion_plus_active_at_start: false,
+            model,
             accel_zero: [514, 510, 518],
             accel_one_g: [618, 613, 621],
             accel_range_g: 3.4,
             accel_noise_g: 0.004,
-            gyro_calibration: gyro,
+            gyro_block: model.motion_plus_block(),
             gyro_bias: [3.1f64.to_radians(), -2.2f64.to_radians(), 4.0f64.to_radians()],
             gyro_noise: 0.25f64.to_radians(),
             fast_above_dps: 380.0,
@@ -127,9 +200,17 @@ impl Default for EmulatorConfig {
             faults: Faults::default(),
         }
     }
-}
 
-impl EmulatorConfig {
+    /// The product id reported.
+    pub fn product_id(&self) -> u16 {
+        self.model.product_id()
+    }
+
+    /// The MotionPlus calibration the unit's block holds (its values, CRC or not).
+    pub fn gyro_calibration(&self) -> MotionPlusCalibration {
+        MotionPlusCalibration::parse_unverified(&self.gyro_block).unwrap_or(MotionPlusCalibration::NOMINAL)
+    }
+
     /// The same unit with no noise (for exact round-trip tests).
     pub fn noiseless() -> Self {
         Self { accel_noise_g: 0.0, gyro_noise: 0.0, ..Self::default() }
@@ -160,6 +241,8 @@ pub struct Emulator {
     motion_plus: MotionPlusPhase,
     mp_registers: [u8; 256],
     nunchuk_frame_next: bool,
+    first_frame_due: bool,
+    gyro: MotionPlusCalibration,
     leds: u8,
     rumble: bool,
     disconnected: bool,
@@ -182,18 +265,14 @@ impl Emulator {
             eeprom[0x20 + 9] ^= 0x5a;
         }
         let mut mp_registers = [0u8; 256];
-        let mut cal = config.gyro_calibration.encode_block([0x0b, 0xe9]);
+        let mut cal = config.gyro_block;
         if config.faults.corrupt_motion_plus_block {
             cal[0x1f] ^= 0xff;
         }
         mp_registers[0x20..0x40].copy_from_slice(&cal);
-        mp_registers[0xfa..].copy_from_slice(&motion_plus::INACTIVE_ID);
-        let motion_plus = if config.motion_plus {
-            MotionPlusPhase::Inactive { initialised: false }
-        } else {
-            MotionPlusPhase::Unplugged
-        };
-        Self {
+        let mut emulator = Self {
+            gyro: config.gyro_calibration(),
+            first_frame_due: false,
             rng: ChaCha8Rng::seed_from_u64(config.seed),
             faults: config.faults.clone(),
             config,
@@ -205,7 +284,7 @@ impl Emulator {
             reporting: None,
             next_data: 0.0,
             eeprom,
-            motion_plus,
+            motion_plus: MotionPlusPhase::Unplugged,
             mp_registers,
             nunchuk_frame_next: false,
             leds: 0,
@@ -213,7 +292,50 @@ impl Emulator {
             disconnected: false,
             reports_sent: 0,
             reports_dropped: 0,
+        };
+        emulator.power_on();
+        if emulator.config.motion_plus && emulator.config.motion_plus_active_at_start {
+            let mode = emulator.passthrough_mode();
+            emulator.set_motion_plus_id(Some(mode));
+            emulator.motion_plus = MotionPlusPhase::Active(mode);
         }
+        emulator
+    }
+
+    /// The state of a remote just switched on (or reconnected): MotionPlus
+    /// inactive, no reporting, LEDs off.
+    fn power_on(&mut self) {
+        self.set_motion_plus_id(None);
+        self.motion_plus = if self.config.motion_plus {
+            MotionPlusPhase::Inactive { initialised: false }
+        } else {
+            MotionPlusPhase::Unplugged
+        };
+        self.reporting = None;
+        self.outbox.clear();
+        self.leds = 0;
+        self.rumble = false;
+    }
+
+    fn set_motion_plus_id(&mut self, active: Option<MotionPlusMode>) {
+        let id = MotionPlusId { built_in: self.config.model.built_in_motion_plus(), active };
+        self.mp_registers[0xfa..].copy_from_slice(&id.encode());
+    }
+
+    /// The mode a MotionPlus with this unit's extension activates in.
+    fn passthrough_mode(&self) -> MotionPlusMode {
+        if self.config.classic {
+            MotionPlusMode::ClassicPassthrough
+        } else if self.config.nunchuk {
+            MotionPlusMode::NunchukPassthrough
+        } else {
+            MotionPlusMode::Standalone
+        }
+    }
+
+    /// A Nunchuk or Classic Controller is plugged in.
+    fn has_extension(&self) -> bool {
+        self.config.nunchuk || self.config.classic
     }
 
     /// Runs on the real clock instead of the virtual one.
@@ -278,7 +400,7 @@ impl Emulator {
     fn extension_flag(&self) -> bool {
         match self.motion_plus {
             MotionPlusPhase::Active(_) => true,
-            _ => self.config.nunchuk,
+            _ => self.has_extension(),
         }
     }
 
@@ -304,7 +426,8 @@ impl Emulator {
         if let MotionPlusPhase::Activating { at, .. } = self.motion_plus {
             t = t.min(at);
         }
-        for f in [self.faults.unplug_at, self.faults.replug_at, self.faults.disconnect_at].into_iter().flatten() {
+        let reconnect = self.faults.reconnect_at.filter(|_| self.disconnected);
+        for f in [self.faults.unplug_at, self.faults.replug_at, self.faults.disconnect_at, reconnect].into_iter().flatten() {
             t = t.min(f);
         }
         t
@@ -315,7 +438,8 @@ impl Emulator {
         if let MotionPlusPhase::Activating { mode, at } = self.motion_plus {
             if at <= now {
                 self.motion_plus = MotionPlusPhase::Active(mode);
-                self.mp_registers[0xfa..].copy_from_slice(&mode.active_id());
+                self.set_motion_plus_id(Some(mode));
+                self.first_frame_due = true;
                 self.send_status();
             }
         }
@@ -330,10 +454,11 @@ impl Emulator {
         if self.faults.replug_at.is_some_and(|t| t <= now) {
             self.faults.replug_at = None;
             // An inactive MotionPlus is invisible to the remote: no status report.
-            self.mp_registers[0xfa..].copy_from_slice(&motion_plus::INACTIVE_ID);
+            self.set_motion_plus_id(None);
             self.motion_plus = MotionPlusPhase::Inactive { initialised: false };
         }
         if self.faults.disconnect_at.is_some_and(|t| t <= now) {
+            self.faults.disconnect_at = None;
             self.disconnected = true;
         }
     }
@@ -348,7 +473,7 @@ impl Emulator {
                 match (address >> 16, self.motion_plus) {
                     (0xA6, MotionPlusPhase::Inactive { .. }) => Ok(self.mp_registers[low]),
                     (0xA4, MotionPlusPhase::Active(_)) => Ok(self.mp_registers[low]),
-                    (0xA4, _) if self.config.nunchuk => Ok(nunchuk_register(low)),
+                    (0xA4, _) if self.has_extension() => Ok(extension_register(self.config.classic, low)),
                     (0xA4 | 0xA6, _) => Err(RemoteError::Nack),
                     _ => Err(RemoteError::BadAddress),
                 }
@@ -361,17 +486,22 @@ impl Emulator {
             self.faults.silent_reads -= 1;
             return;
         }
-        let forced_nack = self.faults.nack_reads > 0;
-        if forced_nack {
+        let forced = if self.faults.busy_reads > 0 {
+            self.faults.busy_reads -= 1;
+            Some(RemoteError::Busy)
+        } else if self.faults.nack_reads > 0 {
             self.faults.nack_reads -= 1;
-        }
+            Some(RemoteError::Nack)
+        } else {
+            None
+        };
         let mut offset = 0u32;
         let mut packet = 0;
         while offset < u32::from(size) {
             let n = (u32::from(size) - offset).min(16);
             let addr = address + offset;
             let mut data = [0u8; 16];
-            let mut error = forced_nack.then_some(RemoteError::Nack);
+            let mut error = forced;
             for i in 0..n {
                 match self.read_byte(space, addr + i) {
                     Ok(b) => data[i as usize] = b,
@@ -383,7 +513,8 @@ impl Emulator {
             let [b0, b1] = self.core_bytes();
             let [a0, a1] = (addr as u16).to_be_bytes();
             let mut report = vec![id::READ_DATA, b0, b1, (size_nibble << 4) | code, a0, a1];
-            report.extend_from_slice(&data);
+            let kept = if self.faults.short_read_replies { n as usize } else { 16 };
+            report.extend_from_slice(&data[..kept]);
             self.schedule(self.config.latency + 0.002 * f64::from(packet), report);
             if error.is_some() {
                 return;
@@ -417,11 +548,7 @@ impl Emulator {
                 self.motion_plus = MotionPlusPhase::Inactive { initialised: true };
             }
             (motion_plus::ACTIVATE_ADDRESS, MotionPlusPhase::Inactive { initialised }) => {
-                let mode = match first {
-                    0x04 => MotionPlusMode::Standalone,
-                    0x05 => MotionPlusMode::NunchukPassthrough,
-                    _ => return Ok(()),
-                };
+                let Some(mode) = MotionPlusMode::from_byte(first) else { return Ok(()) };
                 if self.faults.ignored_activations > 0 {
                     self.faults.ignored_activations -= 1;
                 } else if initialised {
@@ -430,11 +557,11 @@ impl Emulator {
                 }
             }
             (motion_plus::DEACTIVATE_ADDRESS, MotionPlusPhase::Active(_)) if first == 0x55 => {
-                self.mp_registers[0xfa..].copy_from_slice(&motion_plus::INACTIVE_ID);
+                self.set_motion_plus_id(None);
                 self.motion_plus = MotionPlusPhase::Inactive { initialised: false };
                 self.send_status();
             }
-            (a, _) if a >> 16 == 0xA4 && (self.config.nunchuk || self.motion_plus_active()) => {}
+            (a, _) if a >> 16 == 0xA4 && (self.has_extension() || self.motion_plus_active()) => {}
             (a, MotionPlusPhase::Inactive { .. } | MotionPlusPhase::Activating { .. }) if a >> 16 == 0xA6 => {}
             (a, _) if a >> 16 == 0xA4 || a >> 16 == 0xA6 => return Err(RemoteError::Nack),
             _ => {}
@@ -485,17 +612,28 @@ impl Emulator {
             m.angular_velocity[i] + self.config.gyro_bias[i] + n
         });
         let fast = rate.map(|w| w.to_degrees().abs() > self.config.fast_above_dps);
-        let raw = self.config.gyro_calibration.raw(rate, fast);
-        GyroFrame { raw, fast: [fast[2], fast[1], fast[0]], extension_connected: self.config.nunchuk }.encode()
+        let raw = self.gyro.raw(rate, fast);
+        GyroFrame { raw, fast: [fast[2], fast[1], fast[0]], extension_connected: self.has_extension() }.encode()
     }
 
     fn extension_bytes(&mut self, m: &MotionSample) -> [u8; 6] {
+        if self.first_frame_due && self.motion_plus_active() {
+            self.first_frame_due = false;
+            let mut frame = FIRST_FRAME_AFTER_ACTIVATION;
+            frame[4] |= u8::from(self.has_extension());
+            return frame;
+        }
         match self.motion_plus {
-            MotionPlusPhase::Active(MotionPlusMode::NunchukPassthrough) if self.config.nunchuk => {
+            MotionPlusPhase::Active(mode) if mode.is_passthrough() && self.has_extension() => {
                 self.nunchuk_frame_next = !self.nunchuk_frame_next;
-                if self.nunchuk_frame_next { self.gyro_frame(m) } else { NUNCHUK_PASSTHROUGH_FRAME }
+                match (self.nunchuk_frame_next, self.config.classic) {
+                    (true, _) => self.gyro_frame(m),
+                    (false, false) => NUNCHUK_PASSTHROUGH_FRAME,
+                    (false, true) => CLASSIC_PASSTHROUGH_FRAME,
+                }
             }
             MotionPlusPhase::Active(_) => self.gyro_frame(m),
+            _ if self.config.classic => CLASSIC_FRAME,
             _ if self.config.nunchuk => NUNCHUK_FRAME,
             _ => [0; 6],
         }
@@ -531,9 +669,17 @@ const NUNCHUK_FRAME: [u8; 6] = [0x80, 0x80, 0x80, 0x80, 0xb3, 0x03];
 /// The same through a MotionPlus in passthrough mode (bit 1 of byte 5 clear).
 const NUNCHUK_PASSTHROUGH_FRAME: [u8; 6] = [0x80, 0x80, 0x80, 0x80, 0xb2, 0x0c];
 
-fn nunchuk_register(low: usize) -> u8 {
-    const ID: [u8; 6] = [0x00, 0x00, 0xA4, 0x20, 0x00, 0x00];
-    if low >= 0xfa { ID[low - 0xfa] } else { 0 }
+/// A Classic Controller at rest (sticks centred, buttons up: their bits read 1).
+const CLASSIC_FRAME: [u8; 6] = [0x9f, 0x60, 0x10, 0x00, 0xff, 0xff];
+/// The same through a MotionPlus in passthrough mode (bits 1–0 of byte 5 clear).
+const CLASSIC_PASSTHROUGH_FRAME: [u8; 6] = [0x9f, 0x60, 0x10, 0x00, 0xff, 0xfc];
+
+/// The register of the extension plugged in (Nunchuk or Classic Controller).
+fn extension_register(classic: bool, low: usize) -> u8 {
+    const NUNCHUK: [u8; 6] = [0x00, 0x00, 0xA4, 0x20, 0x00, 0x00];
+    const CLASSIC: [u8; 6] = [0x00, 0x00, 0xA4, 0x20, 0x01, 0x01];
+    let id = if classic { CLASSIC } else { NUNCHUK };
+    if low >= 0xfa { id[low - 0xfa] } else { 0 }
 }
 
 impl Transport for Emulator {
@@ -580,6 +726,26 @@ impl Transport for Emulator {
 
     fn now(&self) -> f64 {
         self.clock_now()
+    }
+
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        if !self.disconnected {
+            return Ok(());
+        }
+        let Some(back) = self.faults.reconnect_at else {
+            self.advance_to(self.clock_now() + wait.as_secs_f64());
+            return Err(Error::Disconnected);
+        };
+        let until = self.clock_now() + wait.as_secs_f64();
+        if back > until {
+            self.advance_to(until);
+            return Err(Error::Disconnected);
+        }
+        self.advance_to(back);
+        self.faults.reconnect_at = None;
+        self.disconnected = false;
+        self.power_on();
+        Ok(())
     }
 }
 

@@ -128,11 +128,19 @@ pub(crate) fn data_layout(rid: u8) -> Option<(usize, bool, usize, usize)> {
     })
 }
 
+/// Length of a read-data report as the report descriptor gives it (id included).
+pub const READ_DATA_LEN: usize = 22;
+/// The part of a read-data report before its data: id, buttons, size and
+/// error, address.
+const READ_DATA_HEADER_LEN: usize = 6;
+
 /// The minimum length (id included) of a report id, or `None` if unknown.
+/// A read-data report (0x21) needs only its header: some third-party remotes
+/// send it cut after its data, and the missing bytes read as zero.
 pub fn report_len(rid: u8) -> Option<usize> {
     match rid {
         id::STATUS => Some(7),
-        id::READ_DATA => Some(22),
+        id::READ_DATA => Some(READ_DATA_HEADER_LEN),
         id::ACK => Some(5),
         other => data_layout(other).map(|l| l.0),
     }
@@ -187,7 +195,8 @@ pub fn decode_input(bytes: &[u8]) -> Result<InputReport, DecodeError> {
         }),
         id::READ_DATA => {
             let mut data = [0u8; 16];
-            data.copy_from_slice(&p[5..21]);
+            let sent = &p[5..p.len().min(READ_DATA_LEN - 1)];
+            data[..sent.len()].copy_from_slice(sent);
             InputReport::ReadData(ReadDataReport {
                 buttons: core_buttons(p),
                 size: (p[2] >> 4) + 1,
@@ -293,6 +302,25 @@ mod tests {
         b[3] = 0x58;
         let InputReport::ReadData(r) = decode_input(&b).unwrap() else { panic!() };
         assert_eq!((r.size, r.error), (6, Some(RemoteError::BadAddress)));
+    }
+
+    #[test]
+    fn short_read_data_replies_are_zero_filled() {
+        // A third-party remote's answer to a 6-byte identifier read, cut after its data.
+        let short = [0x21, 0x00, 0x00, 0x50, 0x00, 0xfa, 0x01, 0x00, 0xa6, 0x20, 0x00, 0x05];
+        let InputReport::ReadData(r) = decode_input(&short).unwrap() else { panic!() };
+        assert_eq!((r.size, r.error, r.offset), (6, None, 0x00fa));
+        assert_eq!(r.bytes(), &short[6..]);
+        assert_eq!(&r.data[6..], &[0; 10]);
+        // Header only: data all zero; shorter than the header: truncated.
+        let InputReport::ReadData(r) = decode_input(&short[..6]).unwrap() else { panic!() };
+        assert_eq!(r.bytes(), &[0; 6]);
+        assert_eq!(decode_input(&short[..5]), Err(DecodeError::Truncated { id: 0x21, len: 5, need: 6 }));
+        // Longer than the descriptor says: the extra bytes are ignored.
+        let mut long = short.to_vec();
+        long.resize(30, 0xee);
+        let InputReport::ReadData(r) = decode_input(&long).unwrap() else { panic!() };
+        assert_eq!(r.data[15], 0xee);
     }
 
     #[test]

@@ -10,8 +10,8 @@ mod output;
 
 pub(crate) use input::data_layout;
 pub use input::{
-    AckReport, DataReport, DecodeError, InputReport, ReadDataReport, StatusReport, decode_input, encode_core,
-    report_len,
+    AckReport, DataReport, DecodeError, InputReport, READ_DATA_LEN, ReadDataReport, StatusReport, decode_input,
+    encode_core, report_len,
 };
 pub use output::{AddressSpace, OutputReport};
 

@@ -19,6 +19,15 @@ pub trait Transport: Send {
     /// Sends one output report.
     fn write(&mut self, report: &[u8]) -> Result<()>;
 
+    /// Tries to reach the remote again after [`crate::Error::Disconnected`],
+    /// waiting at most `wait`: `Ok` once it answers again (a freshly
+    /// connected remote, to be set up anew), [`crate::Error::Disconnected`]
+    /// while it is still away. By default the remote never comes back.
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        std::thread::sleep(wait);
+        Err(crate::Error::Disconnected)
+    }
+
     /// Seconds on this transport's monotonic clock (the host's, for a real
     /// remote; the emulator's own, which may run faster than real time).
     fn now(&self) -> f64 {
@@ -32,6 +41,9 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     }
     fn write(&mut self, report: &[u8]) -> Result<()> {
         (**self).write(report)
+    }
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        (**self).reopen(wait)
     }
     fn now(&self) -> f64 {
         (**self).now()
