@@ -254,6 +254,7 @@ impl<T: Transport> Wiimote<T> {
             rumble_off_at: None,
             config,
         };
+        w.pass_on_notices();
         w.run_setup(Setup::RequestStatus)?;
         w.rumble_pulse()?;
         Ok(w)
@@ -274,6 +275,7 @@ impl<T: Transport> Wiimote<T> {
                 Err(e) => return Err(e),
             }
         }
+        self.pass_on_notices();
         self.pending = None;
         self.leds_lit = false;
         self.set_motion_plus(MotionPlusState::Absent);
@@ -320,6 +322,13 @@ impl<T: Transport> Wiimote<T> {
         self.rumble_off_at = None;
         self.rumble = on;
         self.send(&OutputReport::Leds(self.config.leds))
+    }
+
+    /// The transport's notices (e.g. the kernel driver bound), as warnings.
+    fn pass_on_notices(&mut self) {
+        for n in self.transport.take_notices() {
+            self.warn(&n);
+        }
     }
 
     /// The short rumble that says "connected" (`Config::connect_rumble`).

@@ -36,12 +36,22 @@ fn collect(config: EmulatorConfig, seconds: f64) -> Vec<Sample> {
 fn accelerometer_and_gyro_round_trip_within_quantisation() {
     let config = EmulatorConfig::noiseless();
     let bias = config.gyro_bias;
+    let cal = config.gyro_calibration();
+    // Half the widest gap between widened 14-bit values (7 counts), in °/s,
+    // per remote axis (x = pitch, y = roll, z = yaw) and range.
+    let tolerance = |i: usize, fast: bool| {
+        let range = if fast { cal.fast } else { cal.slow };
+        3.5 / range.counts_per_dps([2, 1, 0][i]).abs() + 1e-9
+    };
     let per_g = [0, 1, 2].map(|i| f64::from(config.accel_one_g[i] - config.accel_zero[i]));
     let samples = collect(config, 3.0);
     assert!(samples.len() > 250);
+    // The first frame after activation is not gyro data and is dropped.
+    assert!(samples[0].gyro.is_none());
+    let samples = &samples[1..];
     let mut truth = Trajectory::new(orientation, position);
     let (mut slow, mut fast) = (0, 0);
-    for s in &samples {
+    for s in samples {
         let m = truth.sample(s.t);
         let f = m.orientation.inverse_transform_vector(&(m.acceleration + Vector3::new(0.0, 0.0, G))) / G;
         let a = s.accel.unwrap();
@@ -53,9 +63,7 @@ fn accelerometer_and_gyro_round_trip_within_quantisation() {
         let g = s.gyro.unwrap();
         let fast_flags = s.gyro_fast.unwrap();
         for i in 0..3 {
-            // widened 14-bit values are at most 7 counts apart: 3.5/80 °/s
-            // slow, 3.5/16 °/s fast
-            let tol = if fast_flags[i] { 0.22 } else { 0.044 };
+            let tol = tolerance(i, fast_flags[i]);
             let err = (g[i] - bias[i] - m.angular_velocity[i]).to_degrees().abs();
             assert!(err <= tol, "t={} axis {i}: error {err} °/s (fast {})", s.t, fast_flags[i]);
             if fast_flags[i] { fast += 1 } else { slow += 1 }
@@ -93,7 +101,9 @@ fn a_still_remote_reads_the_units_bias_with_its_noise() {
     let mut rates = Vec::new();
     while w.now() < 5.0 {
         if let Some(Event::Sample(s)) = w.poll(Duration::from_millis(50)).unwrap() {
-            rates.push(s.gyro.unwrap());
+            // every frame but the first after activation carries gyro data
+            assert!(s.gyro.is_some() || rates.is_empty());
+            rates.extend(s.gyro);
         }
     }
     let n = rates.len() as f64;

@@ -411,7 +411,8 @@ impl Emulator {
     /// Sends a status report; the remote then stops data reporting until the
     /// mode is set again.
     fn send_status(&mut self) {
-        let flags = (u8::from(self.extension_flag()) << 1) | (self.leds << 4);
+        let low = u8::from(self.config.battery < LOW_BATTERY);
+        let flags = low | (u8::from(self.extension_flag()) << 1) | (self.leds << 4);
         let [b0, b1] = self.core_bytes();
         let report = vec![id::STATUS, b0, b1, flags, 0, 0, self.config.battery];
         self.schedule(self.config.latency, report);
@@ -663,6 +664,10 @@ impl Emulator {
         r
     }
 }
+
+/// Below this battery level the emulated remote sets its battery-low flag
+/// (the emulator's choice: about 15 % of the 0xC8 a fresh set reads).
+pub const LOW_BATTERY: u8 = 0x1e;
 
 /// A Nunchuk at rest, as its own extension (stick centred, buttons up).
 const NUNCHUK_FRAME: [u8; 6] = [0x80, 0x80, 0x80, 0x80, 0xb3, 0x03];

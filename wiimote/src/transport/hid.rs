@@ -2,12 +2,17 @@
 //!
 //! On Linux this uses hidapi's pure-Rust hidraw backend, so nothing but
 //! `cargo build` is needed; on Windows and macOS the usual native backends.
+//! Output reports go out at their own length ([`super::write`]): on Windows
+//! through a second handle on the device path written with `WriteFile` (what
+//! `std::fs::File` does), with hidapi's padded write as the fallback.
 
+use std::io::Write as _;
 use std::time::Duration;
 
 use hidapi::{HidApi, HidDevice, HidError};
 
 use super::Transport;
+use super::write::{LengthPolicy, ReportSink, padded};
 use crate::protocol::{PRODUCT_RVL_CNT_01, PRODUCT_RVL_CNT_01_TR, VENDOR_ID};
 use crate::{Error, Result};
 
@@ -34,9 +39,16 @@ impl DeviceDescription {
     }
 }
 
-/// Whether a vendor/product pair is a Wii Remote.
-pub fn is_wii_remote(vendor_id: u16, product_id: u16) -> bool {
-    vendor_id == VENDOR_ID && (product_id == PRODUCT_RVL_CNT_01 || product_id == PRODUCT_RVL_CNT_01_TR)
+/// Whether a device is a Wii Remote: Nintendo's vendor id, product 0x0306
+/// or 0x0330, and not one of the devices that share those ids under another
+/// name (the Wii U Pro Controller, "RVL-CNT-01-UC", on 0x0330; the Balance
+/// Board, "RVL-WBC-01", on 0x0306).
+pub fn is_wii_remote(vendor_id: u16, product_id: u16, product: Option<&str>) -> bool {
+    let other = product.is_some_and(|name| {
+        let name = name.to_ascii_uppercase();
+        name.contains("-UC") || name.contains("WBC") || name.contains("PRO CONTROLLER") || name.contains("BALANCE")
+    });
+    vendor_id == VENDOR_ID && (product_id == PRODUCT_RVL_CNT_01 || product_id == PRODUCT_RVL_CNT_01_TR) && !other
 }
 
 fn hid_error(e: HidError) -> Error {
@@ -48,7 +60,7 @@ pub fn list_devices() -> Result<Vec<DeviceDescription>> {
     let api = HidApi::new().map_err(hid_error)?;
     let mut out: Vec<DeviceDescription> = api
         .device_list()
-        .filter(|d| is_wii_remote(d.vendor_id(), d.product_id()))
+        .filter(|d| is_wii_remote(d.vendor_id(), d.product_id(), d.product_string()))
         .map(|d| DeviceDescription {
             path: d.path().to_string_lossy().into_owned(),
             product_id: d.product_id(),
@@ -68,6 +80,9 @@ pub fn list_devices() -> Result<Vec<DeviceDescription>> {
 pub struct HidTransport {
     device: HidDevice,
     description: DeviceDescription,
+    exact: Option<std::fs::File>,
+    policy: LengthPolicy,
+    notices: Vec<String>,
 }
 
 impl HidTransport {
@@ -83,16 +98,68 @@ impl HidTransport {
             }),
             None => devices.into_iter().next().ok_or(Error::NoDevice)?,
         };
-        let api = HidApi::new().map_err(hid_error)?;
-        let c_path = std::ffi::CString::new(description.path.clone())
-            .map_err(|_| Error::Hid(format!("invalid device path {:?}", description.path)))?;
-        let device = api.open_path(&c_path).map_err(|e| open_error(&description.path, e))?;
-        Ok(Self { device, description })
+        let device = open_hid(&description.path)?;
+        let exact = exact_writer(&description.path);
+        let notices = kernel_notices(&description.path);
+        Ok(Self { device, description, exact, policy: LengthPolicy::Probe, notices })
+    }
+
+    /// The remote this transport had, found again: by its serial number
+    /// (its Bluetooth address), else by its path.
+    fn find_again(&self) -> Option<DeviceDescription> {
+        let devices = list_devices().ok()?;
+        let same = |d: &DeviceDescription| match &self.description.serial {
+            Some(serial) => d.serial.as_ref() == Some(serial),
+            None => d.path == self.description.path,
+        };
+        devices.into_iter().find(same)
     }
 
     /// What was opened.
     pub fn description(&self) -> &DeviceDescription {
         &self.description
+    }
+}
+
+fn open_hid(path: &str) -> Result<HidDevice> {
+    let api = HidApi::new().map_err(hid_error)?;
+    let c_path = std::ffi::CString::new(path).map_err(|_| Error::Hid(format!("invalid device path {path:?}")))?;
+    api.open_path(&c_path).map_err(|e| open_error(path, e))
+}
+
+/// On Windows a second handle on the device, for writes at the exact length.
+fn exact_writer(path: &str) -> Option<std::fs::File> {
+    if cfg!(windows) { std::fs::OpenOptions::new().write(true).open(path).ok() } else { None }
+}
+
+/// On Linux, whether the kernel's hid-wiimote is bound to the remote.
+fn kernel_notices(path: &str) -> Vec<String> {
+    if cfg!(target_os = "linux") {
+        super::kernel::kernel_driver_notice(std::path::Path::new("/sys"), path).into_iter().collect()
+    } else {
+        Vec::new()
+    }
+}
+
+/// The two write paths of an opened remote.
+struct Sink<'a> {
+    device: &'a HidDevice,
+    exact: Option<&'a mut std::fs::File>,
+}
+
+impl ReportSink for Sink<'_> {
+    fn write_exact(&mut self, report: &[u8]) -> bool {
+        match self.exact.as_mut() {
+            // Windows: WriteFile at the report's length.
+            Some(file) => file.write(report).is_ok_and(|n| n == report.len()),
+            // Elsewhere hidapi writes at the given length (hidraw, IOHIDDeviceSetReport).
+            None if !cfg!(windows) => self.device.write(report).is_ok(),
+            None => false,
+        }
+    }
+
+    fn write_padded(&mut self, report: &[u8], len: usize) -> bool {
+        self.device.write(&padded(report, len)).is_ok()
     }
 }
 
@@ -115,7 +182,26 @@ impl Transport for HidTransport {
     }
 
     fn write(&mut self, report: &[u8]) -> Result<()> {
-        self.device.write(report).map(|_| ()).map_err(|_| Error::Disconnected)
+        let mut sink = Sink { device: &self.device, exact: self.exact.as_mut() };
+        if self.policy.write(&mut sink, report) { Ok(()) } else { Err(Error::Disconnected) }
+    }
+
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        let found = self.find_again().and_then(|d| open_hid(&d.path).ok().map(|dev| (d, dev)));
+        let Some((description, device)) = found else {
+            std::thread::sleep(wait);
+            return Err(Error::Disconnected);
+        };
+        self.exact = exact_writer(&description.path);
+        self.notices = kernel_notices(&description.path);
+        self.policy = LengthPolicy::Probe;
+        self.description = description;
+        self.device = device;
+        Ok(())
+    }
+
+    fn take_notices(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.notices)
     }
 }
 
@@ -125,10 +211,14 @@ mod tests {
 
     #[test]
     fn recognises_both_models_only() {
-        assert!(is_wii_remote(0x057e, 0x0306));
-        assert!(is_wii_remote(0x057e, 0x0330));
-        assert!(!is_wii_remote(0x057e, 0x2009));
-        assert!(!is_wii_remote(0x046d, 0x0306));
+        assert!(is_wii_remote(0x057e, 0x0306, Some("Nintendo RVL-CNT-01")));
+        assert!(is_wii_remote(0x057e, 0x0330, Some("Nintendo RVL-CNT-01-TR")));
+        assert!(is_wii_remote(0x057e, 0x0330, None));
+        assert!(!is_wii_remote(0x057e, 0x2009, None));
+        assert!(!is_wii_remote(0x046d, 0x0306, None));
+        // Same product ids, other devices.
+        assert!(!is_wii_remote(0x057e, 0x0330, Some("Nintendo RVL-CNT-01-UC")));
+        assert!(!is_wii_remote(0x057e, 0x0306, Some("Nintendo RVL-WBC-01")));
         assert_eq!(DeviceDescription::model(0x0330), "Nintendo RVL-CNT-01-TR");
     }
 

@@ -3,6 +3,8 @@
 //! [`crate::emulator::Emulator`] is a software remote behind the same trait.
 
 pub mod hid;
+pub mod kernel;
+pub mod write;
 
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
@@ -28,6 +30,13 @@ pub trait Transport: Send {
         Err(crate::Error::Disconnected)
     }
 
+    /// Things the user should know about this link, taken once (e.g. the
+    /// kernel's own driver bound to the remote); the driver passes them on
+    /// as warnings.
+    fn take_notices(&mut self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Seconds on this transport's monotonic clock (the host's, for a real
     /// remote; the emulator's own, which may run faster than real time).
     fn now(&self) -> f64 {
@@ -44,6 +53,9 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     }
     fn reopen(&mut self, wait: Duration) -> Result<()> {
         (**self).reopen(wait)
+    }
+    fn take_notices(&mut self) -> Vec<String> {
+        (**self).take_notices()
     }
     fn now(&self) -> f64 {
         (**self).now()

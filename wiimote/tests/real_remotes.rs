@@ -1,0 +1,306 @@
+//! The driver against byte sequences from real hardware (`fixtures/`, see its
+//! README) and against the emulated remote of both models (the original
+//! RVL-CNT-01 with a MotionPlus accessory, the Wii Remote Plus RVL-CNT-01-TR
+//! with it built in), each fault injected.
+
+use std::collections::HashMap;
+use std::time::Duration;
+
+use wiimote::calibration::{AccelCalibration, CalibrationSource, MotionPlusCalibration, choose_accel_calibration};
+use wiimote::emulator::{Emulator, EmulatorConfig, Faults, RemoteModel, motion};
+use wiimote::motion_plus::{self, Frame, MotionPlusId, MotionPlusMode};
+use wiimote::{Config, Direction, Error, Event, MotionPlusState, Sample, Transport, Wiimote};
+
+const MODELS: [RemoteModel; 2] = [RemoteModel::RvlCnt01, RemoteModel::RvlCnt01Tr];
+
+/// The hex lines of a fixture (comments and text after `|` dropped).
+fn fixture(name: &str) -> Vec<Vec<u8>> {
+    let path = format!("{}/tests/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .map(|l| l.split(['#', '|']).next().unwrap_or("").trim())
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split_whitespace().map(|b| u8::from_str_radix(b, 16).unwrap()).collect())
+        .collect()
+}
+
+/// Report id → length with the id, per direction, from a HID report
+/// descriptor (Report ID 0x85, Report Count 0x95, Input 0x81, Output 0x91;
+/// every report here has 8-bit fields).
+fn report_lengths(descriptor: &[u8]) -> (HashMap<u8, usize>, HashMap<u8, usize>) {
+    let (mut input, mut output) = (HashMap::new(), HashMap::new());
+    let (mut id, mut count) = (0u8, 0usize);
+    let mut i = 0;
+    while i < descriptor.len() {
+        let prefix = descriptor[i];
+        let size = match prefix & 0x03 {
+            3 => 4,
+            n => usize::from(n),
+        };
+        let value = descriptor.get(i + 1..i + 1 + size).map_or(0, |b| b.iter().rev().fold(0usize, |v, &x| v << 8 | usize::from(x)));
+        match prefix & 0xfc {
+            0x84 => id = value as u8,
+            0x94 => count = value,
+            0x80 => {
+                input.insert(id, count + 1);
+            }
+            0x90 => {
+                output.insert(id, count + 1);
+            }
+            _ => {}
+        }
+        i += 1 + size;
+    }
+    (input, output)
+}
+
+/// A transport that checks every output report against the descriptor.
+struct LengthCheck {
+    inner: Emulator,
+    lengths: HashMap<u8, usize>,
+    written: Vec<Vec<u8>>,
+}
+
+impl Transport for LengthCheck {
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> wiimote::Result<usize> {
+        self.inner.read(buf, timeout)
+    }
+    fn write(&mut self, report: &[u8]) -> wiimote::Result<()> {
+        let want = self.lengths.get(&report[0]).copied();
+        assert_eq!(Some(report.len()), want, "output report {:02x?}", report);
+        self.written.push(report.to_vec());
+        self.inner.write(report)
+    }
+    fn now(&self) -> f64 {
+        self.inner.now()
+    }
+}
+
+fn run_until<T: Transport>(w: &mut Wiimote<T>, until: f64) -> wiimote::Result<Vec<Event>> {
+    let mut events = Vec::new();
+    while w.now() < until {
+        if let Some(e) = w.poll(Duration::from_millis(50))? {
+            events.push(e);
+        }
+    }
+    Ok(events)
+}
+
+fn samples(events: &[Event]) -> Vec<Sample> {
+    events.iter().filter_map(|e| if let Event::Sample(s) = e { Some(*s) } else { None }).collect()
+}
+
+fn warnings(events: &[Event]) -> Vec<String> {
+    events.iter().filter_map(|e| if let Event::Warning { message, .. } = e { Some(message.clone()) } else { None }).collect()
+}
+
+fn connect(config: EmulatorConfig) -> wiimote::Result<Wiimote<Emulator>> {
+    Wiimote::connect(Emulator::new(config, motion::still()), Config::default())
+}
+
+/// Writes of `data[0]` to a register, from the raw log.
+fn register_writes(raw: &[wiimote::RawReport], address: u32) -> usize {
+    let a = address.to_be_bytes();
+    raw.iter().filter(|r| r.direction == Direction::Out && r.bytes[0] == 0x16 && r.bytes[2..5] == a[1..4]).count()
+}
+
+#[test]
+fn the_descriptor_gives_the_output_lengths_the_issue_lists() {
+    let (input, output) = report_lengths(&fixture("rdesc.hex").concat());
+    for (id, len) in [(0x11u8, 2usize), (0x12, 3), (0x15, 2), (0x16, 22), (0x17, 7)] {
+        assert_eq!(output.get(&id), Some(&len), "output 0x{id:02x}");
+    }
+    assert_eq!((input.get(&0x20), input.get(&0x21), input.get(&0x35)), (Some(&7), Some(&22), Some(&22)));
+}
+
+#[test]
+fn every_output_report_goes_out_at_its_descriptor_length_on_both_models() {
+    let (_, lengths) = report_lengths(&fixture("rdesc.hex").concat());
+    for model in MODELS {
+        let config = EmulatorConfig { nunchuk: true, ..EmulatorConfig::for_model(model) };
+        let t = LengthCheck { inner: Emulator::new(config, motion::still()), lengths: lengths.clone(), written: vec![] };
+        let mut w = Wiimote::connect(t, Config::default()).unwrap();
+        run_until(&mut w, 12.0).unwrap(); // rumble off, a battery read, re-set reporting
+        w.set_rumble(true).unwrap();
+        let ids: std::collections::BTreeSet<u8> = w.transport_mut().written.iter().map(|r| r[0]).collect();
+        assert_eq!(ids.into_iter().collect::<Vec<_>>(), vec![0x11, 0x12, 0x15, 0x16, 0x17], "{model:?}");
+    }
+}
+
+#[test]
+fn identifiers_from_the_fixture() {
+    let want = [
+        MotionPlusId { built_in: true, active: None },
+        MotionPlusId { built_in: false, active: None },
+        MotionPlusId { built_in: true, active: Some(MotionPlusMode::Standalone) },
+        MotionPlusId { built_in: false, active: Some(MotionPlusMode::ClassicPassthrough) },
+        MotionPlusId { built_in: false, active: Some(MotionPlusMode::NunchukPassthrough) },
+    ];
+    let ids = fixture("motion_plus_ids.hex");
+    assert_eq!(ids.len(), want.len());
+    for (bytes, want) in ids.iter().zip(want) {
+        assert_eq!(MotionPlusId::parse(bytes), Some(want), "{bytes:02x?}");
+    }
+}
+
+#[test]
+fn real_calibration_blocks_from_the_fixtures() {
+    for block in fixture("motion_plus_calibration.hex") {
+        let c = MotionPlusCalibration::parse(&block).unwrap();
+        assert!(c.is_plausible());
+        // Yaw and pitch scales below their zero, roll above, 57–65 counts per °/s slow on yaw and pitch.
+        for i in [0, 2] {
+            assert!((-65.0..=-56.0).contains(&c.slow.counts_per_dps(i)), "{block:02x?} axis {i}");
+        }
+        assert!(c.slow.counts_per_dps(1) > 60.0);
+    }
+    let eeprom = fixture("eeprom.hex").concat();
+    let (cal, source) = choose_accel_calibration(&eeprom[0x16..0x2a]);
+    assert_eq!(source, CalibrationSource::Factory);
+    assert_eq!(AccelCalibration::parse(&eeprom[0x20..0x2a]), Ok(cal));
+    assert_eq!(cal.zero, [531.0, 520.0, 536.0]);
+}
+
+#[test]
+fn the_emulated_units_blocks_look_like_real_ones() {
+    let real = fixture("motion_plus_calibration.hex");
+    for model in MODELS {
+        let block = EmulatorConfig::for_model(model).gyro_block;
+        assert!(real.contains(&block.to_vec()), "{model:?}");
+    }
+}
+
+#[test]
+fn the_first_frame_after_activation_is_the_real_ones_and_is_dropped() {
+    let first = fixture("first_frame.hex").concat();
+    assert!(matches!(motion_plus::decode_frame(&first, MotionPlusMode::Standalone), Frame::Gyro(_)));
+    for model in MODELS {
+        let mut w = connect(EmulatorConfig::for_model(model)).unwrap();
+        let t = w.now();
+        let ev = run_until(&mut w, t + 0.5).unwrap();
+        let raw = w.take_raw();
+        let data: Vec<_> = raw.iter().filter(|r| r.direction == Direction::In && r.bytes[0] == 0x35).collect();
+        assert_eq!(&data[0].bytes[6..12], &first[..], "{model:?}");
+        let s = samples(&ev);
+        assert!(s[0].gyro.is_none() && s[1..].iter().all(|s| s.gyro.is_some()), "{model:?}");
+        assert_eq!(w.counters().activation_frames, 1);
+    }
+}
+
+fn faults() -> Vec<(&'static str, Faults)> {
+    let d = Faults::default;
+    vec![
+        ("none", d()),
+        ("drops", Faults { drop_rate: 0.2, ..d() }),
+        ("nack reads", Faults { nack_reads: 2, ..d() }),
+        ("silent reads", Faults { silent_reads: 2, ..d() }),
+        ("busy reads", Faults { busy_reads: 3, ..d() }),
+        ("busy writes", Faults { busy_writes: 2, ..d() }),
+        ("ignored activations", Faults { ignored_activations: 1, ..d() }),
+        ("corrupt accel block", Faults { corrupt_accel_block: true, ..d() }),
+        ("corrupt accel blocks", Faults { corrupt_accel_block: true, corrupt_accel_copy: true, ..d() }),
+        ("corrupt MotionPlus block", Faults { corrupt_motion_plus_block: true, ..d() }),
+        ("short 0x21 replies", Faults { short_read_replies: true, ..d() }),
+    ]
+}
+
+#[test]
+fn both_models_end_streaming_gyro_with_each_fault() {
+    for model in MODELS {
+        for (name, faults) in faults() {
+            let config = EmulatorConfig { faults, ..EmulatorConfig::for_model(model) };
+            let mut w = connect(config).unwrap_or_else(|e| panic!("{model:?}, {name}: {e}"));
+            // Re-probes (every 3 s) mend what a fault cost the handshake.
+            run_until(&mut w, 7.0).unwrap();
+            let t = w.now();
+            let s = samples(&run_until(&mut w, t + 1.0).unwrap());
+            assert!(matches!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone)), "{model:?}, {name}");
+            assert!(s.len() > 60 && s.iter().all(|s| s.gyro.is_some()), "{model:?}, {name}: {} samples", s.len());
+        }
+    }
+}
+
+#[test]
+fn an_unanswered_or_busy_identifier_read_never_knocks_out_an_active_motion_plus() {
+    for model in MODELS {
+        for faults in [Faults { silent_reads: 8, ..Faults::default() }, Faults { busy_reads: 8, ..Faults::default() }] {
+            let config = EmulatorConfig { motion_plus_active_at_start: true, faults, ..EmulatorConfig::for_model(model) };
+            let mut w = connect(config).unwrap();
+            run_until(&mut w, 5.0).unwrap();
+            assert_eq!(register_writes(&w.take_raw(), motion_plus::DEACTIVATE_ADDRESS), 0, "{model:?}");
+            assert!(w.transport_mut().motion_plus_active());
+            assert_eq!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone), "{model:?}");
+        }
+    }
+}
+
+#[test]
+fn a_classic_controller_in_the_motion_plus_gets_mode_0x07() {
+    for model in MODELS {
+        let mut w = connect(EmulatorConfig { classic: true, ..EmulatorConfig::for_model(model) }).unwrap();
+        assert_eq!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::ClassicPassthrough), "{model:?}");
+        let raw = w.take_raw();
+        let activation = raw
+            .iter()
+            .find(|r| r.direction == Direction::Out && r.bytes[0] == 0x16 && r.bytes[2..5] == [0xa6, 0x00, 0xfe])
+            .unwrap();
+        assert_eq!(activation.bytes[6], 0x07);
+        let t = w.now();
+        let s = samples(&run_until(&mut w, t + 1.0).unwrap());
+        let gyro = s.iter().filter(|s| s.gyro.is_some()).count();
+        assert!((45..=55).contains(&gyro), "{gyro} of {}", s.len());
+        assert!(w.counters().passthrough_frames >= 45 && w.counters().invalid_gyro_frames == 0);
+    }
+}
+
+#[test]
+fn a_remote_that_comes_back_in_time_is_set_up_again() {
+    for model in MODELS {
+        let faults = Faults { disconnect_at: Some(1.0), reconnect_at: Some(4.0), ..Faults::default() };
+        let mut w = connect(EmulatorConfig { faults, ..EmulatorConfig::for_model(model) }).unwrap();
+        assert!(matches!(run_until(&mut w, 2.0), Err(Error::Disconnected)));
+        w.reconnect(Duration::from_secs(30)).unwrap();
+        let ev = run_until(&mut w, 6.0).unwrap();
+        let gap = ev.iter().find_map(|e| if let Event::Reconnected { gap, .. } = e { Some(*gap) } else { None });
+        assert!(gap.is_some_and(|g| (2.9..3.2).contains(&g)), "{gap:?}");
+        assert_eq!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone));
+        assert!(samples(&ev).iter().filter(|s| s.t > 5.0).all(|s| s.gyro.is_some()));
+    }
+}
+
+#[test]
+fn a_remote_that_stays_away_ends_with_disconnected() {
+    let faults = Faults { disconnect_at: Some(1.0), reconnect_at: Some(40.0), ..Faults::default() };
+    let mut w = connect(EmulatorConfig { faults, ..EmulatorConfig::default() }).unwrap();
+    assert!(matches!(run_until(&mut w, 2.0), Err(Error::Disconnected)));
+    assert!(matches!(w.reconnect(Duration::from_secs(30)), Err(Error::Disconnected)));
+    assert!(w.now() < 32.0);
+}
+
+#[test]
+fn the_battery_is_read_every_ten_seconds_and_a_low_one_is_warned_once() {
+    let mut w = connect(EmulatorConfig { battery: 0x10, ..EmulatorConfig::default() }).unwrap();
+    w.take_raw();
+    let ev = run_until(&mut w, 25.0).unwrap();
+    let reads = w.take_raw().iter().filter(|r| r.direction == Direction::Out && r.bytes[0] == 0x15).count();
+    assert_eq!(reads, 2);
+    let low: Vec<_> = warnings(&ev).into_iter().filter(|m| m.contains("battery is low")).collect();
+    assert_eq!(low.len(), 1, "{low:?}");
+    // Streaming carries on across the status reports.
+    assert!(samples(&ev).iter().filter(|s| s.t > 20.0).count() > 450);
+}
+
+#[test]
+fn the_leds_blink_during_a_slow_set_up_and_end_lit() {
+    // Every read unanswered twice: the set-up takes seconds.
+    let mut w = connect(EmulatorConfig { faults: Faults { silent_reads: 6, ..Faults::default() }, ..EmulatorConfig::default() })
+        .unwrap();
+    let leds: Vec<u8> = w
+        .take_raw()
+        .iter()
+        .filter(|r| r.direction == Direction::Out && r.bytes[0] == 0x11)
+        .map(|r| r.bytes[1] >> 4)
+        .collect();
+    assert!(leds.windows(2).any(|p| p == [1, 0]), "{leds:?}");
+    assert_eq!(w.transport_mut().leds_and_rumble().0, 0b0001);
+}
