@@ -3,6 +3,8 @@
 //! [`crate::emulator::Emulator`] is a software remote behind the same trait.
 
 pub mod hid;
+pub mod kernel;
+pub mod write;
 
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
@@ -19,6 +21,22 @@ pub trait Transport: Send {
     /// Sends one output report.
     fn write(&mut self, report: &[u8]) -> Result<()>;
 
+    /// Tries to reach the remote again after [`crate::Error::Disconnected`],
+    /// waiting at most `wait`: `Ok` once it answers again (a freshly
+    /// connected remote, to be set up anew), [`crate::Error::Disconnected`]
+    /// while it is still away. By default the remote never comes back.
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        std::thread::sleep(wait);
+        Err(crate::Error::Disconnected)
+    }
+
+    /// Things the user should know about this link, taken once (e.g. the
+    /// kernel's own driver bound to the remote); the driver passes them on
+    /// as warnings.
+    fn take_notices(&mut self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Seconds on this transport's monotonic clock (the host's, for a real
     /// remote; the emulator's own, which may run faster than real time).
     fn now(&self) -> f64 {
@@ -32,6 +50,12 @@ impl<T: Transport + ?Sized> Transport for Box<T> {
     }
     fn write(&mut self, report: &[u8]) -> Result<()> {
         (**self).write(report)
+    }
+    fn reopen(&mut self, wait: Duration) -> Result<()> {
+        (**self).reopen(wait)
+    }
+    fn take_notices(&mut self) -> Vec<String> {
+        (**self).take_notices()
     }
     fn now(&self) -> f64 {
         (**self).now()
