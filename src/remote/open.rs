@@ -48,7 +48,7 @@ pub fn open_emulator(
     pacing: Pacing,
     driver: Config,
 ) -> Result<OpenRemote, OpenError> {
-    let product_id = config.product_id;
+    let product_id = config.product_id();
     let emulator = Emulator::new(config, motion).with_pacing(pacing);
     let remote = Wiimote::connect(Box::new(emulator) as Box<dyn Transport>, driver)?;
     Ok(OpenRemote { remote, label: "emulator".into(), product_id })
