@@ -13,7 +13,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use wiimote::calibration::{AccelCalibration, MotionPlusCalibration, UserCalibration};
 use wiimote::emulator::{MotionSource, Trajectory};
 use wiimote::protocol::buttons;
-use wiimote::{DeviceInfo, Event, Sample, Transport, Wiimote};
+use wiimote::{DeviceInfo, Sample, Transport, Wiimote};
 
 /// Timings and stillness thresholds of the procedure.
 #[derive(Debug, Clone)]
@@ -149,7 +149,7 @@ fn collect<T: Transport>(remote: &mut Wiimote<T>, seconds: f64) -> Result<Vec<Sa
     let until = remote.now() + seconds;
     let mut out = Vec::new();
     while remote.now() < until {
-        if let Some(Event::Sample(s)) = remote.poll(Duration::from_millis(20))? {
+        if let Some(s) = crate::link::sample_of(remote.poll(Duration::from_millis(20))?) {
             out.push(s);
         }
     }
@@ -161,7 +161,7 @@ fn wait_for_a<T: Transport>(remote: &mut Wiimote<T>, timeout_s: f64) -> Result<(
     let until = remote.now() + timeout_s;
     let mut was_down = true; // a press already held does not count
     while remote.now() < until {
-        if let Some(Event::Sample(s)) = remote.poll(Duration::from_millis(20))? {
+        if let Some(s) = crate::link::sample_of(remote.poll(Duration::from_millis(20))?) {
             let down = s.buttons & buttons::A != 0;
             if down && !was_down {
                 return Ok(());

@@ -11,6 +11,7 @@ pub mod cli;
 pub mod devices;
 pub mod fusion;
 pub mod hand;
+pub mod link;
 pub mod play;
 pub mod record;
 pub mod recording;

@@ -41,7 +41,7 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Devices) => devices::run(),
-        Some(Command::Calibrate { remote: which, out }) => run_calibrate(which.device.as_deref(), which.emulate, out),
+        Some(Command::Calibrate { remote: which, out }) => run_calibrate(&which, out),
         Some(Command::Replay { file, headless, speed, scene, seed, trace, trace_every, json, view }) => {
             let (screenshot, screenshot_after) = (view.screenshot, view.screenshot_after);
             let opts = ReplayOptions { scene, seed, trace, trace_every };
@@ -220,7 +220,16 @@ fn record_options(
     seconds: Option<f64>,
     seed: u64,
 ) -> chahan::record::RecordOptions {
-    chahan::record::RecordOptions { device: which.device, emulate: which.emulate, script, seconds, seed, hand: None }
+    chahan::record::RecordOptions {
+        device: which.device,
+        emulate: which.emulate,
+        model: which.remote_model.into(),
+        reconnect_timeout: which.reconnect_timeout,
+        script,
+        seconds,
+        seed,
+        hand: None,
+    }
 }
 
 /// A flag that Ctrl-C sets (the loops then end cleanly, files flushed).
@@ -238,16 +247,16 @@ fn interrupt_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
     Ok(flag)
 }
 
-fn run_calibrate(device: Option<&str>, emulate: bool, out: Option<PathBuf>) -> Result<()> {
-    let mut open = if emulate {
+fn run_calibrate(which: &chahan::cli::RemoteArgs, out: Option<PathBuf>) -> Result<()> {
+    let mut open = if which.emulate {
         remote::open_emulator(
-            EmulatorConfig::default(),
+            EmulatorConfig::for_model(which.remote_model.into()),
             calibrate::emulated_user(0.0),
             Pacing::Virtual,
             wiimote::Config::default(),
         )?
     } else {
-        remote::open_device(device, wiimote::Config::default())?
+        remote::open_device(which.device.as_deref(), wiimote::Config::default())?
     };
     let path = out.unwrap_or_else(|| PathBuf::from("calibration").join(format!("{}.json", open.label)));
     chahan::record::check_writable(&path)?;

@@ -15,7 +15,9 @@ use anyhow::{Context, Result};
 use crossbeam_channel::{Receiver, Sender, bounded};
 use serde::Serialize;
 use wiimote::emulator::Pacing;
-use wiimote::{Event, Sample, Transport, Wiimote};
+use wiimote::{Sample, Transport, Wiimote};
+
+use crate::link::{self, Polled};
 
 use crate::record::{self, RecordOptions, check_writable, header_for};
 use crate::recording::Writer;
@@ -56,6 +58,8 @@ enum Input {
     Sample(Sample, Instant),
     /// The remote's battery and MotionPlus state changed.
     Status(Option<u8>, String),
+    /// A driver warning for the user.
+    Warning(String),
     /// The remote is gone (the message), or the input ended.
     End(Option<String>),
 }
@@ -105,7 +109,8 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     };
     let (tx, rx) = bounded::<Input>(1024);
     let input_stop = stop.clone();
-    let input = thread::spawn(move || input_loop(open.remote, writer, seconds, &input_stop, &tx));
+    let reconnect = Duration::from_secs_f64(opts.input.reconnect_timeout);
+    let input = thread::spawn(move || input_loop(open.remote, writer, (seconds, reconnect), &input_stop, &tx));
     let fusion = scene.fusion.clone();
     let sim = Simulator::new(scene, opts.input.seed)?;
     let bias = user.as_ref().and_then(|u| u.gyro_bias);
@@ -123,7 +128,7 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
 fn input_loop<T: Transport>(
     mut remote: Wiimote<T>,
     mut writer: Option<Writer>,
-    seconds: f64,
+    (seconds, reconnect): (f64, Duration),
     stop: &AtomicBool,
     tx: &Sender<Input>,
 ) -> std::io::Result<()> {
@@ -139,8 +144,15 @@ fn input_loop<T: Transport>(
         if stop.load(Ordering::Relaxed) || remote.now() - start >= seconds {
             break None;
         }
-        let event = remote.poll(Duration::from_millis(20));
+        let mut warnings = Vec::new();
+        let event = link::poll(&mut remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
         let read_at = Instant::now();
+        for m in warnings {
+            let _ = tx.send(Input::Warning(m));
+        }
+        if let (Polled::Reconnected { gap }, Some(w)) = (&event, writer.as_mut()) {
+            w.mark_gap(*gap);
+        }
         let raw = remote.take_raw();
         for r in &raw {
             stored.note(r.t);
@@ -154,14 +166,14 @@ fn input_loop<T: Transport>(
             }
         }
         match event {
-            Ok(Some(Event::Sample(s))) => {
+            Polled::Sample(s) => {
                 let sample = Sample { t: stored.of(s.t), ..s };
                 if tx.send(Input::Sample(sample, read_at)).is_err() {
                     break None;
                 }
             }
-            Ok(_) => {}
-            Err(e) => break Some(e.to_string()),
+            Polled::Nothing | Polled::Reconnected { .. } => {}
+            Polled::Lost(e) => break Some(e),
         }
     };
     if let Some(w) = writer.as_mut() {
@@ -252,6 +264,10 @@ fn simulate(
                 status.battery = battery;
                 status.motion_plus = motion_plus;
             }
+            Input::Warning(message) => match publisher {
+                Some(_) => status.warning = Some(message),
+                None => link::warn_on_stderr(&message),
+            },
             Input::End(reason) => {
                 lost = reason;
                 break;

@@ -11,6 +11,7 @@ use wiimote::emulator::{EmulatorConfig, Pacing};
 use wiimote::transport::hid::DeviceDescription;
 use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
 
+use crate::link::Polled;
 use crate::recording::{self, DeviceId, Header, Writer};
 use crate::remote::{self, OpenRemote};
 use crate::scripts;
@@ -80,6 +81,10 @@ pub struct RecordOptions {
     pub device: Option<String>,
     /// The emulated remote.
     pub emulate: bool,
+    /// Which remote the emulator is.
+    pub model: wiimote::emulator::RemoteModel,
+    /// Seconds to wait for a remote that drops out (0: end at once).
+    pub reconnect_timeout: f64,
     /// The script it plays.
     pub script: Option<String>,
     /// How long (s); default: the script's length, or until Ctrl-C.
@@ -110,7 +115,7 @@ pub fn open(
         ),
         None => None,
     };
-    let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::default() };
+    let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::for_model(opts.model) };
     let open = match (script, &opts.hand) {
         (Some(s), _) => remote::open_emulator(config, s.motion(), pacing, driver)?,
         (None, Some(hand)) => {
@@ -137,10 +142,12 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
         if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
             break Ok(());
         }
-        match open.remote.poll(Duration::from_millis(20)) {
-            Ok(Some(wiimote::Event::Sample(_))) => reports += 1,
-            Ok(_) => {}
-            Err(e) => break Err(e),
+        let reconnect = Duration::from_secs_f64(opts.reconnect_timeout);
+        match crate::link::poll(&mut open.remote, Duration::from_millis(20), reconnect, &mut crate::link::warn_on_stderr) {
+            Polled::Sample(_) => reports += 1,
+            Polled::Nothing => {}
+            Polled::Reconnected { gap } => out.mark_gap(gap),
+            Polled::Lost(e) => break Err(e),
         }
         drain_raw(&mut open.remote, &mut out).with_context(|| format!("cannot write {}", path.display()))?;
     };

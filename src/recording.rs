@@ -2,7 +2,11 @@
 //! then one line per raw report read from (or sent to) the remote.
 //!
 //! A reader accepts a file whose last line is cut off (it warns and stops
-//! there) and rejects anything else malformed with the file and line.
+//! there) and rejects anything else malformed with the file and line. A
+//! `report` of any length, even empty, is kept: the decoder counts what it
+//! cannot decode as a warning; only a line that is not JSON or not hex is an
+//! error. A line may carry `"gap": S`: the remote was away for S seconds
+//! before it (dropped out and reconnected; see `recordings/README.md`).
 //! Timestamps that go backwards are rejected (the format says `t` never
 //! decreases): a recording that breaks that was not written by this
 //! program, and a replay of it would not be the play it claims to be.
@@ -94,6 +98,9 @@ pub struct Recording {
     pub entries: Vec<Entry>,
     /// Warnings (a cut-off last line).
     pub warnings: Vec<String>,
+    /// Where the remote was away: the index in `entries` of the first line
+    /// after the gap, and the gap's length in seconds.
+    pub gaps: Vec<(usize, f64)>,
 }
 
 /// Why a recording could not be read. Each message names the file (and line).
@@ -140,6 +147,7 @@ struct RawLine {
     t: Option<f64>,
     report: Option<String>,
     out: Option<String>,
+    gap: Option<f64>,
 }
 
 /// Lowercase hex of bytes.
@@ -178,6 +186,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Recording, RecordingError> {
     let header = parse_header(path, lines.first().copied().unwrap_or(""))?;
     let mut entries = Vec::new();
     let mut warnings = Vec::new();
+    let mut gaps = Vec::new();
     let mut last_t = f64::NEG_INFINITY;
     for (k, line) in lines.iter().enumerate().skip(1) {
         if line.trim().is_empty() {
@@ -186,7 +195,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Recording, RecordingError> {
         let number = k + 1;
         let is_last = k + 1 == lines.len();
         match parse_entry(line) {
-            Ok(entry) => {
+            Ok((entry, gap)) => {
                 if entry.t() < last_t {
                     return Err(RecordingError::Line {
                         path: path.into(),
@@ -195,6 +204,9 @@ pub fn parse(path: &Path, text: &str) -> Result<Recording, RecordingError> {
                     });
                 }
                 last_t = entry.t();
+                if let Some(g) = gap {
+                    gaps.push((entries.len(), g));
+                }
                 entries.push(entry);
             }
             Err(what) if is_last && !ends_cleanly => {
@@ -203,7 +215,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Recording, RecordingError> {
             Err(what) => return Err(RecordingError::Line { path: path.into(), line: number, what }),
         }
     }
-    Ok(Recording { header, entries, warnings })
+    Ok(Recording { header, entries, warnings, gaps })
 }
 
 fn parse_header(path: &Path, line: &str) -> Result<Header, RecordingError> {
@@ -226,18 +238,22 @@ fn parse_header(path: &Path, line: &str) -> Result<Header, RecordingError> {
     Ok(header)
 }
 
-fn parse_entry(line: &str) -> Result<Entry, String> {
+/// One line after the header, with its gap marker if any.
+fn parse_entry(line: &str) -> Result<(Entry, Option<f64>), String> {
     let raw: RawLine = serde_json::from_str(line).map_err(|e| format!("not a JSON object ({e})"))?;
     let t = raw.t.ok_or("no time `t`")?;
     if !t.is_finite() || t < 0.0 {
         return Err(format!("time {t} is not a non-negative number"));
     }
-    let hex = |s: &str| from_hex(s).filter(|b| !b.is_empty()).ok_or_else(|| format!("`{s}` is not hex bytes"));
-    match (raw.report, raw.out) {
-        (Some(r), _) => Ok(Entry::In { t, report: hex(&r)? }),
-        (None, Some(o)) => Ok(Entry::Out { t, report: hex(&o)? }),
-        (None, None) => Err("neither `report` nor `out`".into()),
-    }
+    let gap = raw.gap.filter(|g| g.is_finite() && *g >= 0.0);
+    // Any length, even none: the decoder counts what it cannot read.
+    let hex = |s: &str| from_hex(s).ok_or_else(|| format!("`{s}` is not hex bytes"));
+    let entry = match (raw.report, raw.out) {
+        (Some(r), _) => Entry::In { t, report: hex(&r)? },
+        (None, Some(o)) => Entry::Out { t, report: hex(&o)? },
+        (None, None) => return Err("neither `report` nor `out`".into()),
+    };
+    Ok((entry, gap))
 }
 
 /// Reads a recording file.
@@ -252,6 +268,7 @@ pub struct Writer {
     path: PathBuf,
     last_flush: Instant,
     first_t: Option<f64>,
+    gap: Option<f64>,
 }
 
 impl Writer {
@@ -259,7 +276,8 @@ impl Writer {
     /// written) and writes the header.
     pub fn create(path: &Path, header: &Header) -> std::io::Result<Self> {
         let file = File::create(path)?;
-        let mut w = Self { out: BufWriter::new(file), path: path.into(), last_flush: Instant::now(), first_t: None };
+        let mut w =
+            Self { out: BufWriter::new(file), path: path.into(), last_flush: Instant::now(), first_t: None, gap: None };
         serde_json::to_writer(&mut w.out, header)?;
         w.out.write_all(b"\n")?;
         w.out.flush()?;
@@ -290,9 +308,18 @@ impl Writer {
         ((t - t0).max(0.0) * 1e6).round() / 1e6
     }
 
+    /// Marks a gap: the remote was away for `seconds` before the next line
+    /// (written as `"gap": seconds` on that line, rounded to the millisecond).
+    pub fn mark_gap(&mut self, seconds: f64) {
+        self.gap = Some((seconds.max(0.0) * 1e3).round() / 1e3);
+    }
+
     fn line(&mut self, t: f64, key: &str, report: &[u8]) -> std::io::Result<()> {
         let rel = self.stored_time(t);
-        writeln!(self.out, "{{\"t\": {rel}, \"{key}\": \"{}\"}}", to_hex(report))?;
+        match self.gap.take() {
+            Some(gap) => writeln!(self.out, "{{\"t\": {rel}, \"{key}\": \"{}\", \"gap\": {gap}}}", to_hex(report))?,
+            None => writeln!(self.out, "{{\"t\": {rel}, \"{key}\": \"{}\"}}", to_hex(report))?,
+        }
         if self.last_flush.elapsed() >= Duration::from_millis(100) {
             self.flush()?;
         }
@@ -330,9 +357,25 @@ pub fn decode_samples(rec: &Recording) -> (Vec<wiimote::Sample>, wiimote::Decode
     (out, decoder.counters())
 }
 
+/// The warning for the reports a decode skipped (empty, too short, unknown
+/// id, out of order), or `None` if it skipped none.
+pub fn skipped_warning(c: &wiimote::DecodeCounters) -> Option<String> {
+    (c.skipped() > 0).then(|| {
+        format!(
+            "{} of {} reports could not be decoded and were skipped ({} empty or of an unknown id, {} shorter than their id needs, {} out of order)",
+            c.skipped(),
+            c.reports,
+            c.unknown,
+            c.truncated,
+            c.out_of_order
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     const HEADER: &str = r#"{"format": "chahan-recording", "version": 1, "source": "synthetic", "device": {"vendor_id": 1406, "product_id": 774, "name": "Nintendo RVL-CNT-01"}, "accel_calibration": "828581239a9f993a404c", "motion_plus_calibration": null, "user_calibration": null, "seed": 7, "scene": null, "extra": 1}"#;
 
@@ -383,6 +426,60 @@ mod tests {
         assert_eq!(err(backwards), "x.jsonl:3: time 0.5 goes back from 1");
         let bad_block = HEADER.replace("828581239a9f993a404c", "8285") + "\n";
         assert!(err(bad_block).contains("accel_calibration is not 10 bytes"));
+    }
+
+    #[test]
+    fn a_report_of_any_length_is_kept_and_counted_by_the_decoder() {
+        let text = format!(
+            "{HEADER}\n{{\"t\": 0.0, \"report\": \"\"}}\n{{\"t\": 0.01, \"report\": \"35\"}}\n{{\"t\": 0.02, \"report\": \"3100000000\"}}\n{{\"t\": 0.03, \"report\": \"310000828599\"}}\n"
+        );
+        let r = parse(p(), &text).unwrap();
+        assert_eq!(r.entries.len(), 4);
+        assert_eq!(r.entries[0], Entry::In { t: 0.0, report: vec![] });
+        let (samples, counters) = decode_samples(&r);
+        assert_eq!(samples.len(), 1);
+        assert_eq!((counters.unknown, counters.truncated), (1, 2));
+        let w = skipped_warning(&counters).unwrap();
+        assert!(w.starts_with("3 of 4 reports could not be decoded"), "{w}");
+        assert_eq!(skipped_warning(&wiimote::DecodeCounters::default()), None);
+    }
+
+    #[test]
+    fn a_gap_is_written_on_the_line_after_it_and_read_back() {
+        let dir = std::env::temp_dir().join(format!("chahan-gap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("g.jsonl");
+        let header: Header = serde_json::from_str(HEADER).unwrap();
+        {
+            let mut w = Writer::create(&path, &header).unwrap();
+            w.input(1.0, &[0x30, 0, 0]).unwrap();
+            w.mark_gap(4.00049);
+            w.input(5.5, &[0x20, 0, 0, 0, 0, 0, 0xb0]).unwrap();
+            w.input(5.51, &[0x30, 0, 0]).unwrap();
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().nth(2), Some(r#"{"t": 4.5, "report": "200000000000b0", "gap": 4}"#));
+        let r = read(&path).unwrap();
+        assert_eq!(r.entries.len(), 3);
+        assert_eq!(r.gaps, vec![(1, 4.0)]);
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    proptest! {
+        /// Any bytes as a report line, of any length (0 included): the file
+        /// reads and decodes without an error, and each report is counted once.
+        #[test]
+        fn any_report_in_a_recording_is_survived(reports in proptest::collection::vec(proptest::collection::vec(any::<u8>(), 0..40), 0..30)) {
+            let mut text = format!("{HEADER}\n");
+            for (i, r) in reports.iter().enumerate() {
+                text.push_str(&format!("{{\"t\": {}, \"report\": \"{}\"}}\n", i as f64 * 0.01, to_hex(r)));
+            }
+            let rec = parse(p(), &text).unwrap();
+            prop_assert_eq!(rec.entries.len(), reports.len());
+            let (samples, counters) = decode_samples(&rec);
+            prop_assert_eq!(counters.reports, reports.len() as u64);
+            prop_assert!(samples.len() as u64 + counters.skipped() <= counters.reports);
+        }
     }
 
     #[test]

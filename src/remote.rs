@@ -2,7 +2,7 @@
 //! emulated one.
 
 use anyhow::{Context, Result};
-use wiimote::emulator::{Emulator, EmulatorConfig, MotionSource, Pacing};
+use wiimote::emulator::{Emulator, EmulatorConfig, MotionSource, Pacing, RemoteModel};
 use wiimote::transport::hid::HidTransport;
 use wiimote::{Config, Transport, Wiimote};
 
@@ -33,10 +33,39 @@ pub fn open_emulator(
     pacing: Pacing,
     driver: Config,
 ) -> Result<OpenRemote> {
-    let product_id = config.product_id;
+    let product_id = config.product_id();
     let emulator = Emulator::new(config, motion).with_pacing(pacing);
     let remote = Wiimote::connect(Box::new(emulator) as Box<dyn Transport>, driver)?;
     Ok(OpenRemote { remote, label: "emulator".into(), product_id })
+}
+
+/// `--remote-model`: which remote the emulator is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum RemoteModelArg {
+    /// The original Wii Remote with a MotionPlus accessory (product 0x0306).
+    #[default]
+    #[value(name = "rvl-cnt-01")]
+    RvlCnt01,
+    /// The Wii Remote Plus, MotionPlus built in (product 0x0330).
+    #[value(name = "rvl-cnt-01-tr")]
+    RvlCnt01Tr,
+}
+
+impl From<RemoteModelArg> for RemoteModel {
+    fn from(m: RemoteModelArg) -> Self {
+        match m {
+            RemoteModelArg::RvlCnt01 => Self::RvlCnt01,
+            RemoteModelArg::RvlCnt01Tr => Self::RvlCnt01Tr,
+        }
+    }
+}
+
+/// A number of seconds on the command line: finite and not negative.
+pub fn parse_seconds(s: &str) -> std::result::Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s} is not a number of seconds (0 or more)")),
+    }
 }
 
 /// Turns a serial number or path into a file name: letters, digits, `-`, `_`.
@@ -53,6 +82,15 @@ pub fn file_label(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seconds_and_models() {
+        assert_eq!(parse_seconds("30"), Ok(30.0));
+        assert_eq!(parse_seconds("0"), Ok(0.0));
+        assert!(parse_seconds("-1").is_err() && parse_seconds("inf").is_err() && parse_seconds("x").is_err());
+        assert_eq!(RemoteModel::from(RemoteModelArg::RvlCnt01Tr).product_id(), 0x0330);
+        assert_eq!(RemoteModel::from(RemoteModelArg::default()).product_id(), 0x0306);
+    }
 
     #[test]
     fn labels_are_file_names() {

@@ -215,7 +215,10 @@ pub fn decode(path: &Path, out: &mut dyn Write) -> Result<()> {
     for w in &rec.warnings {
         eprintln!("warning: {w}");
     }
-    let (samples, _) = recording::decode_samples(&rec);
+    let (samples, counters) = recording::decode_samples(&rec);
+    if let Some(w) = recording::skipped_warning(&counters) {
+        eprintln!("warning: {}: {w}", path.display());
+    }
     for s in samples {
         let line = DecodedLine { t: s.t, buttons: s.buttons, accel: s.accel, gyro: s.gyro, gyro_fast: s.gyro_fast };
         serde_json::to_writer(&mut *out, &line).map_err(std::io::Error::from)?;

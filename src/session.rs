@@ -63,6 +63,8 @@ pub struct Status {
     pub battery: Option<u8>,
     /// The MotionPlus state ("active", "absent", …).
     pub motion_plus: String,
+    /// The remote's latest warning, in live play.
+    pub warning: Option<String>,
 }
 
 /// One published frame.

@@ -57,6 +57,9 @@ pub fn lines(status: &Status, frame: &FrameStats, layers: Layers, emulated_hand:
         remote = format!("latency {:.2} ms (median)   {remote}", l * 1e3);
     }
     out.push(remote);
+    if let Some(w) = &status.warning {
+        out.push(format!("warning: {w}"));
+    }
     if let Some(why) = &status.ended {
         out.push(format!("ended: {why}"));
     }
