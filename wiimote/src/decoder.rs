@@ -84,8 +84,8 @@ pub struct DecodeCounters {
     pub invalid_gyro_frames: u64,
     /// Passthrough frames (of an extension plugged into the MotionPlus).
     pub passthrough_frames: u64,
-    /// First frames after an activation, dropped (not gyro data; expected,
-    /// so not a warning).
+    /// Data reports dropped for holding the first frame after an activation
+    /// (not gyro data; expected, so not a warning).
     pub activation_frames: u64,
 }
 
@@ -209,6 +209,13 @@ impl Decoder {
             }
             InputReport::Ack(a) => Decoded::Ack(a),
             InputReport::Data(d) => {
+                if self.is_activation_frame(d.ext_bytes()) {
+                    // Its extension bytes are not gyro data: the whole report
+                    // is dropped, so that no consumer sees a MotionPlus
+                    // sample without gyro before the first real one.
+                    self.counters.activation_frames += 1;
+                    return None;
+                }
                 self.counters.samples += 1;
                 let accel = d.accel.map(|raw| self.accel.to_g(raw));
                 let frame = self.gyro_of(d.ext_bytes());
@@ -266,14 +273,20 @@ impl Decoder {
         }
     }
 
+    /// Whether these extension bytes are the first frame of a MotionPlus
+    /// just activated (Dolphin documents it as not gyro data, e.g.
+    /// `81 46 46 b6 xx 02`); takes the flag.
+    fn is_activation_frame(&mut self, ext: &[u8]) -> bool {
+        self.first_frame_pending && ext.len() >= 6 && self.frames_mode().is_some() && {
+            self.first_frame_pending = false;
+            true
+        }
+    }
+
     /// The gyro rate, fast flags and extension bit of a MotionPlus frame.
     fn gyro_of(&mut self, ext: &[u8]) -> Option<([f64; 3], [bool; 3], bool)> {
         let mode = self.frames_mode()?;
         if ext.len() < 6 {
-            return None;
-        }
-        if std::mem::take(&mut self.first_frame_pending) {
-            self.counters.activation_frames += 1;
             return None;
         }
         match motion_plus::decode_frame(ext, mode) {
@@ -360,8 +373,7 @@ mod tests {
         let mut first = hex("356040828599814646b60002");
         first.resize(22, 0);
         assert!(matches!(motion_plus::decode_frame(&first[6..12], MotionPlusMode::Standalone), Frame::Gyro(_)));
-        let Some(Decoded::Sample(s)) = d.feed(0.02, &first) else { panic!() };
-        assert!(s.gyro.is_none() && s.motion_plus);
+        assert_eq!(d.feed(0.02, &first), None);
         let Some(Decoded::Sample(s)) = d.feed(0.03, &hex("3560408285997e513a7f828200000000000000000000")) else {
             panic!()
         };

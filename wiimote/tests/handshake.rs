@@ -57,9 +57,9 @@ fn clean_handshake_streams_gyro_at_100_hz() {
     // … which is over well before two seconds.
     assert_eq!(w.transport_mut().leds_and_rumble(), (0b0001, false));
     assert!((195..=205).contains(&s.len()), "{} samples in 2 s", s.len());
-    // The first frame after activation is not gyro data: dropped, every other one decodes.
-    assert!(s[0].gyro.is_none() && s[0].motion_plus);
-    assert!(s[1..].iter().all(|s| s.gyro.is_some() && s.accel.is_some() && s.motion_plus));
+    // The first frame after activation is not gyro data: its report is
+    // dropped, every other one decodes with gyro.
+    assert!(s.iter().all(|s| s.gyro.is_some() && s.accel.is_some() && s.motion_plus));
     assert!(s.windows(2).all(|p| p[1].t > p[0].t));
     assert_eq!(w.counters().skipped(), 0);
     assert_eq!(w.counters().activation_frames, 1);

@@ -182,7 +182,8 @@ fn the_first_frame_after_activation_is_the_real_ones_and_is_dropped() {
         let data: Vec<_> = raw.iter().filter(|r| r.direction == Direction::In && r.bytes[0] == 0x35).collect();
         assert_eq!(&data[0].bytes[6..12], &first[..], "{model:?}");
         let s = samples(&ev);
-        assert!(s[0].gyro.is_none() && s[1..].iter().all(|s| s.gyro.is_some()), "{model:?}");
+        assert!(s.iter().all(|s| s.gyro.is_some()), "{model:?}");
+        assert_eq!(data.len(), s.len() + 1, "{model:?}: only the report with the first frame is dropped");
         assert_eq!(w.counters().activation_frames, 1);
     }
 }

@@ -46,12 +46,9 @@ fn accelerometer_and_gyro_round_trip_within_quantisation() {
     let per_g = [0, 1, 2].map(|i| f64::from(config.accel_one_g[i] - config.accel_zero[i]));
     let samples = collect(config, 3.0);
     assert!(samples.len() > 250);
-    // The first frame after activation is not gyro data and is dropped.
-    assert!(samples[0].gyro.is_none());
-    let samples = &samples[1..];
     let mut truth = Trajectory::new(orientation, position);
     let (mut slow, mut fast) = (0, 0);
-    for s in samples {
+    for s in &samples {
         let m = truth.sample(s.t);
         let f = m.orientation.inverse_transform_vector(&(m.acceleration + Vector3::new(0.0, 0.0, G))) / G;
         let a = s.accel.unwrap();
@@ -101,9 +98,7 @@ fn a_still_remote_reads_the_units_bias_with_its_noise() {
     let mut rates = Vec::new();
     while w.now() < 5.0 {
         if let Some(Event::Sample(s)) = w.poll(Duration::from_millis(50)).unwrap() {
-            // every frame but the first after activation carries gyro data
-            assert!(s.gyro.is_some() || rates.is_empty());
-            rates.extend(s.gyro);
+            rates.push(s.gyro.unwrap());
         }
     }
     let n = rates.len() as f64;
