@@ -14,7 +14,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use wiimote::calibration::{AccelCalibration, MotionPlusCalibration, UserCalibration};
 use wiimote::emulator::{EmulatorConfig, MotionSource, Pacing, Trajectory};
 use wiimote::protocol::buttons;
-use wiimote::{DeviceInfo, Event, Sample, Transport, Wiimote};
+use wiimote::{DeviceInfo, Sample, Transport, Wiimote};
 
 use crate::remote;
 
@@ -152,7 +152,7 @@ fn collect<T: Transport>(remote: &mut Wiimote<T>, seconds: f64) -> Result<Vec<Sa
     let until = remote.now() + seconds;
     let mut out = Vec::new();
     while remote.now() < until {
-        if let Some(Event::Sample(s)) = remote.poll(Duration::from_millis(20))? {
+        if let Some(s) = crate::remote::link::sample_of(remote.poll(Duration::from_millis(20))?) {
             out.push(s);
         }
     }
@@ -164,7 +164,7 @@ fn wait_for_a<T: Transport>(remote: &mut Wiimote<T>, timeout_s: f64) -> Result<(
     let until = remote.now() + timeout_s;
     let mut was_down = true; // a press already held does not count
     while remote.now() < until {
-        if let Some(Event::Sample(s)) = remote.poll(Duration::from_millis(20))? {
+        if let Some(s) = crate::remote::link::sample_of(remote.poll(Duration::from_millis(20))?) {
             let down = s.buttons & buttons::A != 0;
             if down && !was_down {
                 return Ok(());

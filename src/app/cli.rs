@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
+use wiimote::emulator::RemoteModel;
 
 /// Which remote: a real one (by path, or the first found) or the emulated one.
 #[derive(Debug, Clone, Args)]
@@ -13,6 +14,12 @@ pub struct RemoteArgs {
     /// Use the emulated remote instead.
     #[arg(long, conflicts_with = "device")]
     pub emulate: bool,
+    /// With --emulate: which remote (rvl-cnt-01: MotionPlus accessory; rvl-cnt-01-tr: Wii Remote Plus).
+    #[arg(long, value_enum, default_value_t = RemoteModelArg::RvlCnt01, requires = "emulate")]
+    pub remote_model: RemoteModelArg,
+    /// Seconds to wait for a remote that drops out to come back (0: end at once).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_seconds)]
+    pub reconnect_timeout: f64,
 }
 
 /// A picture of the viewer's window (tests and the README's pictures use it).
@@ -174,4 +181,47 @@ pub enum Command {
         /// The recording (*.jsonl).
         file: PathBuf,
     },
+}
+
+/// `--remote-model`: which remote the emulator is.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum RemoteModelArg {
+    /// The original Wii Remote with a MotionPlus accessory (product 0x0306).
+    #[default]
+    #[value(name = "rvl-cnt-01")]
+    RvlCnt01,
+    /// The Wii Remote Plus, MotionPlus built in (product 0x0330).
+    #[value(name = "rvl-cnt-01-tr")]
+    RvlCnt01Tr,
+}
+
+impl From<RemoteModelArg> for RemoteModel {
+    fn from(m: RemoteModelArg) -> Self {
+        match m {
+            RemoteModelArg::RvlCnt01 => Self::RvlCnt01,
+            RemoteModelArg::RvlCnt01Tr => Self::RvlCnt01Tr,
+        }
+    }
+}
+
+/// A number of seconds on the command line: finite and not negative.
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s} is not a number of seconds (0 or more)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_and_models() {
+        assert_eq!(parse_seconds("30"), Ok(30.0));
+        assert_eq!(parse_seconds("0"), Ok(0.0));
+        assert!(parse_seconds("-1").is_err() && parse_seconds("inf").is_err() && parse_seconds("x").is_err());
+        assert_eq!(RemoteModel::from(RemoteModelArg::RvlCnt01Tr).product_id(), 0x0330);
+        assert_eq!(RemoteModel::from(RemoteModelArg::default()).product_id(), 0x0306);
+    }
 }

@@ -12,6 +12,7 @@ use wiimote::transport::hid::DeviceDescription;
 use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
 
 use crate::recording::{self, DeviceId, Header, Writer};
+use crate::remote::link::Polled;
 use crate::remote::scripts;
 use crate::remote::{self, OpenRemote};
 
@@ -80,6 +81,10 @@ pub struct RecordOptions {
     pub device: Option<String>,
     /// The emulated remote.
     pub emulate: bool,
+    /// Which remote the emulator is.
+    pub model: wiimote::emulator::RemoteModel,
+    /// Seconds to wait for a remote that drops out (0: end at once).
+    pub reconnect_timeout: f64,
     /// The script it plays.
     pub script: Option<String>,
     /// How long (s); default: the script's length, or until Ctrl-C.
@@ -93,7 +98,16 @@ pub struct RecordOptions {
 impl RecordOptions {
     /// From the command line's remote arguments.
     pub fn new(remote: super::cli::RemoteArgs, script: Option<String>, seconds: Option<f64>, seed: u64) -> Self {
-        Self { device: remote.device, emulate: remote.emulate, script, seconds, seed, hand: None }
+        Self {
+            device: remote.device,
+            emulate: remote.emulate,
+            model: remote.remote_model.into(),
+            reconnect_timeout: remote.reconnect_timeout,
+            script,
+            seconds,
+            seed,
+            hand: None,
+        }
     }
 }
 
@@ -125,7 +139,7 @@ pub fn open(
         ),
         None => None,
     };
-    let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::default() };
+    let config = EmulatorConfig { seed: opts.seed, ..EmulatorConfig::for_model(opts.model) };
     let open = match (script, &opts.hand) {
         (Some(s), _) => remote::open_emulator(config, s.motion(), pacing, driver)?,
         (None, Some(hand)) => {
@@ -152,10 +166,17 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
         if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
             break Ok(());
         }
-        match open.remote.poll(Duration::from_millis(20)) {
-            Ok(Some(wiimote::Event::Sample(_))) => reports += 1,
-            Ok(_) => {}
-            Err(e) => break Err(e),
+        let reconnect = Duration::from_secs_f64(opts.reconnect_timeout);
+        match crate::remote::link::poll(
+            &mut open.remote,
+            Duration::from_millis(20),
+            reconnect,
+            &mut crate::remote::link::warn_on_stderr,
+        ) {
+            Polled::Sample(_) => reports += 1,
+            Polled::Nothing => {}
+            Polled::Reconnected { gap } => out.mark_gap(gap),
+            Polled::Lost(e) => break Err(e),
         }
         drain_raw(&mut open.remote, &mut out).with_context(|| format!("cannot write {}", path.display()))?;
     };

@@ -2,6 +2,7 @@
 //! emulated one moved by a script or by the hand the viewer drives.
 
 pub mod hand;
+pub mod link;
 mod open;
 pub mod scripts;
 
