@@ -148,32 +148,124 @@ impl Heightfield {
         f_n.dot(&dir).max(0.0)
     }
 
+    /// `|F'_n|` as [`Heightfield::wall_reaction`], from the rice in a band of
+    /// fixed width along the wall: each cell weighs by the fraction of it
+    /// inside the band, so the reaction converges as the cells shrink.
+    pub fn band_reaction(&self, dir: Vector2<f64>, params: &Params, band: &[(usize, f64)]) -> f64 {
+        let l2 = self.l * self.l;
+        let f_n: Vector2<f64> = band
+            .iter()
+            .filter(|&&(c, _)| self.heights[c] > 0.0)
+            .map(|&(c, w)| self.centres[c].try_normalize(1e-12).unwrap_or_else(Vector2::zeros) * (w * self.heights[c] * l2))
+            .sum::<Vector2<f64>>()
+            * params.t1;
+        f_n.dot(&dir).max(0.0)
+    }
+
+    /// The cells within `width` (m) of the pan's wall, each with the fraction
+    /// of its width inside that band (for [`Heightfield::step_granular`]).
+    pub fn wall_band(&self, pan: &Pan, width: f64) -> Vec<(usize, f64)> {
+        self.inside_cells
+            .iter()
+            .filter_map(|&c| {
+                let d = super::rim::wall_distance(&pan.polygon, self.centres[c]);
+                let w = ((width - (d - self.l / 2.0)) / self.l).clamp(0.0, 1.0);
+                (w > 0.0).then_some((c, w))
+            })
+            .collect()
+    }
+
+    /// The mean gradient of the rice's surface (m per m), each forward
+    /// difference between two cells over the bottom weighted by the rice
+    /// the pair holds; zero when empty.
+    pub fn mean_gradient(&self) -> Vector2<f64> {
+        let n = self.n;
+        let (mut w, mut g) = (0.0, Vector2::zeros());
+        for &c in &self.inside_cells {
+            let (i, j) = (c % n, c / n);
+            for (next, axis) in [(i + 1 < n).then_some(c + 1), (j + 1 < n).then_some(c + n)].into_iter().zip(0..2) {
+                let Some(d) = next.filter(|&d| self.inside[d]) else { continue };
+                let weight = self.heights[c] + self.heights[d];
+                if weight > 0.0 {
+                    g[axis] += weight * (self.heights[d] - self.heights[c]) / self.l;
+                    w += weight;
+                }
+            }
+        }
+        if w > 0.0 { g * (2.0 / w) } else { g }
+    }
+
+    /// Scales the heights to hold exactly `volume` after a rule that moved
+    /// rice between cells (rounding only).
+    pub fn restore_volume(&mut self) {
+        self.rescale();
+    }
+
+    /// Removes `amount` (m³) from the books after a rule took it out of the
+    /// heights (rice leaving over the rim).
+    pub fn remove_volume(&mut self, amount: f64) {
+        self.volume = (self.volume - amount).max(0.0);
+        if self.volume <= 0.0 {
+            self.heights.iter_mut().for_each(|h| *h = 0.0);
+            self.volume = 0.0;
+        } else {
+            self.rescale();
+        }
+    }
+
     /// One step of the lattice model (2.2–2.13) under the in-plane force `f_b`
     /// (m/s², pan frame), with the transition plate when the pan tilts faster
     /// than [`Params::plate_tilt_rate`].
     pub fn step(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params) -> InnerStep {
+        self.step_with(f_b, tilt_rate, dt, params, Lattice::Thesis)
+    }
+
+    /// [`Heightfield::step`] with the granular model's reading of the
+    /// thresholds (all in metres): the wall reaction comes from the rice in
+    /// a band of [`Params::wall_band`] along the wall (`band`: cell and the
+    /// fraction of it in the band, from [`Heightfield::wall_band`]), and the
+    /// cylinder is laid at any width `a > 0`, each cell receiving the mean
+    /// of the half-ellipse (2.11) over its width instead of its value at the
+    /// centre, so a narrow cylinder adds the same volume on any grid.
+    pub fn step_granular(
+        &mut self,
+        f_b: Vector2<f64>,
+        tilt_rate: f64,
+        dt: f64,
+        params: &Params,
+        band: &[(usize, f64)],
+    ) -> InnerStep {
+        self.step_with(f_b, tilt_rate, dt, params, Lattice::Granular { band })
+    }
+
+    fn step_with(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params, mode: Lattice) -> InnerStep {
         if self.volume <= 0.0 {
             return InnerStep::default();
         }
         let before = self.texture.as_ref().map(|_| self.heights.clone());
-        let info = self.deform(f_b, tilt_rate, dt, params);
+        let info = self.deform(f_b, tilt_rate, dt, params, mode);
         if let Some(before) = before {
             self.slide_texture(&before, dt, params);
         }
         info
     }
 
-    fn deform(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params) -> InnerStep {
+    fn deform(&mut self, f_b: Vector2<f64>, tilt_rate: f64, dt: f64, params: &Params, mode: Lattice) -> InnerStep {
         let force = f_b.norm();
         let (Some(g), true) = (self.centroid(), self.volume > 0.0 && force >= params.mu && force > 0.0) else {
             return InnerStep::default();
         };
         let dir = f_b / force;
-        // (2.4); a cylinder narrower than a cell cannot be laid on the
-        // lattice (it would squeeze the rice into one column): below `l` it
-        // counts as the thesis's a = 0, rice at rest against the wall.
-        let a = (params.t - self.wall_reaction(dir, params)).max(0.0);
-        let a = if a < self.l { 0.0 } else { a };
+        let a = match mode {
+            // (2.4); a cylinder narrower than a cell cannot be laid on the
+            // lattice (it would squeeze the rice into one column): below `l` it
+            // counts as the thesis's a = 0, rice at rest against the wall.
+            Lattice::Thesis => {
+                let a = (params.t - self.wall_reaction(dir, params)).max(0.0);
+                if a < self.l { 0.0 } else { a }
+            }
+            Lattice::Granular { band } => (params.t - self.band_reaction(dir, params, band)).max(0.0),
+        };
         // (2.9), per frame → per second
         let b_rate = params.t2 * (force - params.mu_kinetic).max(0.0) * self.volume.sqrt() / params.frame_time;
         if a <= 0.0 || b_rate <= 0.0 {
@@ -190,7 +282,11 @@ impl Heightfield {
             let rel = self.centres[c] - o_d;
             let along = rel.dot(&dir);
             // (2.11): height of the half-elliptic cylinder at distance l_ij from L_D
-            let mut q = if along.abs() <= a { b_rate * (1.0 - (along / a).powi(2)).sqrt() } else { 0.0 };
+            let mut q = match mode {
+                Lattice::Thesis if along.abs() <= a => b_rate * (1.0 - (along / a).powi(2)).sqrt(),
+                Lattice::Thesis => 0.0,
+                Lattice::Granular { .. } => b_rate * half_ellipse_mean(along, a, self.l),
+            };
             if plate {
                 // (2.6.1): a thin plate between the rice and the cylinder
                 let from_g = self.centres[c] - g;
@@ -333,6 +429,35 @@ impl Heightfield {
         self.last_centroid = None;
         (heights, volume)
     }
+}
+
+/// How the lattice step reads its thresholds.
+#[derive(Debug, Clone, Copy)]
+enum Lattice<'a> {
+    /// As printed: wall cells one cell wide, `a < l` counts as 0, the
+    /// cylinder sampled at the cell centres.
+    Thesis,
+    /// In metres: a wall band of fixed width, any `a`, cell means.
+    Granular {
+        /// Cells of the wall band with their weights.
+        band: &'a [(usize, f64)],
+    },
+}
+
+/// The mean of `sqrt(1 − (x/a)²)` (0 outside `|x| ≤ a`) over a cell of
+/// width `l` centred at `x`: the half-ellipse of (2.11) integrated over the
+/// cell, so the volume laid does not depend on the cell size.
+fn half_ellipse_mean(x: f64, a: f64, l: f64) -> f64 {
+    if a <= 0.0 || l <= 0.0 {
+        return 0.0;
+    }
+    // ∫ sqrt(1 − u²) du = (u sqrt(1 − u²) + asin u) / 2
+    let primitive = |u: f64| {
+        let u = u.clamp(-1.0, 1.0);
+        0.5 * (u * (1.0 - u * u).max(0.0).sqrt() + u.asin())
+    };
+    let (u0, u1) = ((x - l / 2.0) / a, (x + l / 2.0) / a);
+    (primitive(u1) - primitive(u0)) * a / l
 }
 
 /// `Σ w·p / Σ w` over (weight, point) pairs with positive weights.

@@ -11,12 +11,15 @@
 
 pub mod conversion;
 pub mod convex_hull;
+pub mod granular;
 pub mod heightfield;
 pub mod hypersurface;
 pub mod pan;
 pub mod params;
 pub mod particles;
 pub mod probability_field;
+pub mod repose;
+pub mod rim;
 
 use std::time::Instant;
 
@@ -28,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use heightfield::Heightfield;
 use hypersurface::{Ellipsoid, Prism};
 use pan::{Pan, PanError, PanPose};
-use params::{ParamError, Params};
+use params::{Model, ParamError, Params};
 use particles::{Particle, Particles};
 use probability_field::ProbabilityField;
 
@@ -90,6 +93,8 @@ pub struct Scene {
     pub params: Params,
     /// The fusion's parameters (filter, time constants, translation leak).
     pub fusion: crate::fusion::FusionParams,
+    /// The model inside the pan: `"granular"` (default) or `"thesis"`.
+    pub model: Model,
 }
 
 impl Default for Scene {
@@ -104,6 +109,7 @@ impl Default for Scene {
             texture_sliding: true,
             params: Params::default(),
             fusion: crate::fusion::FusionParams::default(),
+            model: Model::default(),
         }
     }
 }
@@ -167,6 +173,9 @@ pub struct Totals {
     pub outer: f64,
     /// Fallen to the floor.
     pub spilled: f64,
+    /// Of `spilled`, what the scene put in beyond what the pan holds and
+    /// overflowed at the start (not counted again in [`Totals::sum`]).
+    pub overflow: f64,
 }
 
 impl Totals {
@@ -279,6 +288,8 @@ pub struct Simulator {
     /// The upper group's motion, while the field holds rice.
     pub upper: Option<UpperMotion>,
     spilled: f64,
+    overflow: f64,
+    granular: Option<granular::Granular>,
     rng: ChaCha8Rng,
     seed: u64,
     steps: u64,
@@ -297,7 +308,8 @@ impl Simulator {
         inner.fill_flat(scene.rice_volume);
         let field = scene.regions.upper.then(|| ProbabilityField::new(&pan, &inner, scene.field_layers));
         let particles = (scene.regions.upper && scene.regions.outer).then(Particles::default);
-        Ok(Self {
+        let granular = granular::Granular::for_model(scene.model, &pan, &inner, &scene.params);
+        let mut sim = Self {
             scene,
             pan,
             inner,
@@ -305,6 +317,8 @@ impl Simulator {
             particles,
             upper: None,
             spilled: 0.0,
+            overflow: 0.0,
+            granular,
             rng: ChaCha8Rng::seed_from_u64(seed),
             seed,
             steps: 0,
@@ -313,7 +327,9 @@ impl Simulator {
             counts: ConversionCounts::default(),
             profile: None,
             rejected_poses: 0,
-        })
+        };
+        sim.overflow_at_start();
+        Ok(sim)
     }
 
     /// The scene.
@@ -370,6 +386,7 @@ impl Simulator {
             upper: self.field.as_ref().map_or(0.0, |f| f.e_up / self.scene.params.delta),
             outer: self.particles.as_ref().map_or(0.0, Particles::volume) + 0.0, // never -0.0
             spilled: self.spilled,
+            overflow: self.overflow,
         }
     }
 
@@ -425,7 +442,10 @@ impl Simulator {
         let thrown = self.throw_up_if_leaving(force, dt);
         let t1 = self.clock();
         if !thrown && self.inner.volume > 0.0 {
-            info.inner = self.inner.step(force.xy(), tilt_rate, dt, &self.scene.params);
+            info.inner = match self.granular {
+                Some(_) => self.step_granular(force, tilt_rate, &pose),
+                None => self.inner.step(force.xy(), tilt_rate, dt, &self.scene.params),
+            };
         }
         let t2 = self.clock();
         self.move_upper(&counter_rotation, force, dt);
@@ -619,8 +639,12 @@ impl Simulator {
         let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return };
         let r = pose.rotation;
         let to_pan = |x: Vector3<f64>| r.inverse_transform_vector(&(x - pose.position));
-        let (entering, flying): (Vec<Particle>, Vec<Particle>) =
-            ps.list.drain(..).partition(|q| field.in_interior(to_pan(q.position)));
+        // granular: rice beside the pan (spilled over its rim) is caught only over the bottom
+        let caught = |q: &Particle| {
+            let at = to_pan(q.position);
+            field.in_interior(at) && (self.granular.is_none() || self.pan.contains(at.xy()))
+        };
+        let (entering, flying): (Vec<Particle>, Vec<Particle>) = ps.list.drain(..).partition(caught);
         ps.list = flying;
         if entering.is_empty() {
             return;

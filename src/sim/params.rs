@@ -90,6 +90,42 @@ pub struct Params {
     /// World height (m, relative to the pan's rest centre) below which an outer
     /// particle has left play (fallen to the floor). −0.8 m: a stove top.
     pub floor_z: f64,
+
+    // ---- the granular model (not in the thesis; see [`Model::Granular`]) ----
+    /// Angle of repose φ (degrees): the free surface never stands steeper than
+    /// this against the force in the pan frame (gravity plus the pan's inertial
+    /// force). 30°: the low end of the 30–45° measured for cooked rice and
+    /// grains; fried rice is coated in oil and flows more easily than sticky
+    /// rice.
+    pub repose_deg: f64,
+    /// Width (m) of the band along the side wall whose rice pushes back on the
+    /// deformation cylinder (2.5–2.8). The thesis counts the cells touching the
+    /// wall, a band one cell wide; 1.55 cm is that cell at the thesis's 21²,
+    /// here fixed in metres so the reaction does not change with the grid.
+    pub wall_band: f64,
+    /// Height (m) below which a slope excess counts as settled: the repose
+    /// rule stops iterating once no pair of columns moves more than this.
+    /// 1 µm, far below a grain.
+    pub settle_tolerance: f64,
+    /// Speed (m/s) at which rice flowing over the rim leaves it, outward from
+    /// the wall, on top of the pan's own velocity. 0.3 m/s: a grain sliding
+    /// a few centimetres down a 60° slope.
+    pub spill_speed: f64,
+}
+
+/// Which model moves the rice inside the pan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Model {
+    /// The thesis's lattice model (2.1–2.16) with an angle of repose against
+    /// the force, thresholds in metres, and rice spilling over the rim as outer
+    /// particles: the behaviour the thesis leaves to future work.
+    #[default]
+    Granular,
+    /// The thesis's lattice model as printed (the earlier behaviour, bit for
+    /// bit): no slope limit, no spilling from the pan, the cylinder's width
+    /// and the wall band counted in cells.
+    Thesis,
 }
 
 impl Default for Params {
@@ -120,6 +156,10 @@ impl Default for Params {
             deposit_min_radius: 0.02,
             dust_fraction: 1e-4,
             floor_z: -0.8,
+            repose_deg: 30.0,
+            wall_band: 0.0155,
+            settle_tolerance: 1e-6,
+            spill_speed: 0.3,
         }
     }
 }
@@ -139,7 +179,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 22] = [
+        let checks: [(&'static str, f64, bool, &'static str); 26] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -167,6 +207,15 @@ impl Params {
             ),
             ("deposit_min_radius", self.deposit_min_radius, self.deposit_min_radius > 0.0, "> 0"),
             ("dust_fraction", self.dust_fraction, (0.0..0.1).contains(&self.dust_fraction), "0 to 0.1"),
+            ("repose_deg", self.repose_deg, self.repose_deg > 0.0 && self.repose_deg < 90.0, "0 < repose_deg < 90"),
+            ("wall_band", self.wall_band, self.wall_band > 0.0 && self.wall_band <= 0.5, "0 < wall_band <= 0.5 m"),
+            (
+                "settle_tolerance",
+                self.settle_tolerance,
+                self.settle_tolerance > 0.0 && self.settle_tolerance <= 1e-3,
+                "0 < settle_tolerance <= 1e-3 m",
+            ),
+            ("spill_speed", self.spill_speed, (0.0..=10.0).contains(&self.spill_speed), "0 to 10 m/s"),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {
@@ -206,6 +255,15 @@ mod tests {
         assert_eq!(bad.validate().unwrap_err().name, "detail");
         let bad = Params { gamma: f64::NAN, ..Params::default() };
         assert_eq!(bad.validate().unwrap_err().name, "gamma");
+        for (bad, name) in [
+            (Params { repose_deg: 90.0, ..Params::default() }, "repose_deg"),
+            (Params { repose_deg: 0.0, ..Params::default() }, "repose_deg"),
+            (Params { wall_band: 0.0, ..Params::default() }, "wall_band"),
+            (Params { settle_tolerance: 0.01, ..Params::default() }, "settle_tolerance"),
+            (Params { spill_speed: -1.0, ..Params::default() }, "spill_speed"),
+        ] {
+            assert_eq!(bad.validate().unwrap_err().name, name);
+        }
     }
 
     #[test]

@@ -1,0 +1,107 @@
+//! The granular model's step inside the pan ([`Model::Granular`]): the
+//! lattice model (2.2–2.13) with its thresholds in metres, then the angle of
+//! repose ([`repose`](super::repose)), then the rice above the rim leaves it
+//! ([`rim`](super::rim)) as outer particles (3.4).
+
+use nalgebra::Vector3;
+
+use super::heightfield::{Heightfield, InnerStep};
+use super::pan::{Pan, PanPose};
+use super::params::{Model, Params};
+use super::particles::Particle;
+use super::repose::{Repose, SlopeLimits};
+use super::rim::{Rim, Spill};
+use super::{Simulator, conversion};
+
+/// What the granular rules precompute for one grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Granular {
+    repose: Repose,
+    rim: Rim,
+    band: Vec<(usize, f64)>,
+}
+
+impl Granular {
+    /// The rules for `model` on this pan and grid (`None` for the thesis's model).
+    pub fn for_model(model: Model, pan: &Pan, hf: &Heightfield, params: &Params) -> Option<Self> {
+        (model == Model::Granular).then(|| Self {
+            repose: Repose::new(hf),
+            rim: Rim::new(pan, hf),
+            band: hf.wall_band(pan, params.wall_band),
+        })
+    }
+
+    /// The sweeps the repose rule may take per step: enough for an avalanche
+    /// to cross the pan a few times, so a settled state is reached on any grid.
+    fn max_sweeps(hf: &Heightfield) -> usize {
+        4 * hf.n + 16
+    }
+
+    /// Settles the heightfield to the repose angle under `force`.
+    pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params) -> usize {
+        let Some(limits) = SlopeLimits::new(force, params.repose_deg.to_radians(), hf.l) else { return 0 };
+        let max = Self::max_sweeps(hf);
+        let sweeps = self.repose.settle(&mut hf.heights, &limits, params.settle_tolerance, max);
+        hf.restore_volume();
+        sweeps
+    }
+
+    /// The rice above the rim's caps, taken out of the heightfield.
+    pub fn spill(&self, hf: &mut Heightfield, force: Option<Vector3<f64>>) -> Vec<Spill> {
+        self.rim.spill(hf, force)
+    }
+}
+
+/// The in-plane force that moves the rice along the bottom (2.9's `F_b`)
+/// less what the slope of its own surface already holds: a granular layer
+/// pressed down by `−F_z` whose surface rises by `∇f` pushes back with
+/// `−F_z ∇f` (its weight's pressure gradient), so the rice stops sliding
+/// once its surface lies level against the force (within friction `μ`)
+/// instead of climbing the low wall. With the force away from the bottom
+/// the thesis's `F_b` is used unchanged.
+pub fn driving_force(hf: &Heightfield, force: Vector3<f64>) -> nalgebra::Vector2<f64> {
+    if force.z >= 0.0 { force.xy() } else { force.xy() + hf.mean_gradient() * force.z }
+}
+
+impl Simulator {
+    /// The rice a scene puts in beyond what the pan holds (no column above
+    /// the wall) leaves before the first step, counted as spilled and as
+    /// [`Totals::overflow`](super::Totals::overflow).
+    pub(super) fn overflow_at_start(&mut self) {
+        let Some(g) = self.granular.as_ref() else { return };
+        let spilled: f64 = g.spill(&mut self.inner, None).iter().map(|s| s.volume).sum();
+        self.spilled += spilled;
+        self.overflow += spilled;
+    }
+
+    /// One granular step inside the pan: the lattice model in metres, the
+    /// angle of repose, then the rice over the rim leaves as particles.
+    pub(super) fn step_granular(&mut self, force: Vector3<f64>, tilt_rate: f64, pose: &PanPose) -> InnerStep {
+        let Some(g) = self.granular.as_ref() else { return InnerStep::default() };
+        let (dt, p) = (self.scene.dt, &self.scene.params);
+        let info = self.inner.step_granular(driving_force(&self.inner, force), tilt_rate, dt, p, &g.band);
+        g.settle(&mut self.inner, force, p);
+        let spills = g.spill(&mut self.inner, Some(force));
+        self.release(&spills, pose);
+        info
+    }
+
+    /// Spilled rice becomes outer particles just outside the rim, moving
+    /// with the pan plus the spill speed outward; without an outer region it
+    /// counts as spilled at once.
+    fn release(&mut self, spills: &[Spill], pose: &PanPose) {
+        let p = &self.scene.params;
+        let Some(ps) = self.particles.as_mut() else {
+            self.spilled += spills.iter().map(|s| s.volume).sum::<f64>();
+            return;
+        };
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        for s in spills {
+            // the clump's centre one radius beyond the wall and above the rim
+            let at = s.at + s.outward * p.particle_radius + Vector3::new(0.0, 0.0, p.particle_radius);
+            let velocity = r * (s.outward * p.spill_speed) + pose.velocity;
+            let q: Particle = conversion::to_world(at, velocity, s.volume, p.particle_radius, (&r, pose.position));
+            ps.list.push(q);
+        }
+    }
+}

@@ -1,0 +1,229 @@
+//! The angle of repose (granular model; the thesis has no slope limit).
+//!
+//! A granular surface at rest never stands steeper than its angle of repose
+//! φ against the force that presses it down. Here that force is the one the
+//! lattice model uses, gravity plus the pan's inertial force in the pan frame
+//! (3.6.2), so in a tilted or accelerated pan the rest shape is a surface
+//! within φ of the plane perpendicular to the force, not of the bottom.
+//!
+//! The rule is measured between neighbouring column tops (along the two
+//! axes and the two diagonals): the segment joining two tops, a line on the
+//! free surface, may not rise or fall by more than φ against the force.
+//! Where it does, rice moves from the higher top to the lower one until the
+//! segment lies at φ (an avalanche), in Gauss–Seidel sweeps that alternate
+//! their direction, until no pair moves more than
+//! [`Params::settle_tolerance`](super::params::Params::settle_tolerance).
+//! Every threshold is a height or an angle: the resting shape does not
+//! depend on the cell size. Rice only moves between cells over the bottom,
+//! equal in area, so the volume is conserved to rounding.
+
+use nalgebra::Vector3;
+
+use super::heightfield::Heightfield;
+
+/// The neighbour offsets a pair is taken along: +x, +y and the diagonals.
+const DIRECTIONS: [(isize, isize); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
+
+/// Two neighbouring cells over the bottom, `to = from + DIRECTIONS[dir]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pair {
+    from: u32,
+    to: u32,
+    dir: u8,
+}
+
+/// The neighbour pairs of a heightfield, built once per grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Repose {
+    pairs: Vec<Pair>,
+    l: f64,
+}
+
+/// The allowed rise `f_to − f_from` (m) along each direction for one force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlopeLimits {
+    /// `(lowest, highest)` rise per direction, metres; ±∞ where free.
+    pub rise: [(f64, f64); 4],
+}
+
+impl SlopeLimits {
+    /// The limits for the force `force` (pan frame, m/s²) and repose angle
+    /// `phi` (rad) on cells of spacing `l`; `None` when the force does not
+    /// press the rice onto the bottom (it is then thrown up or falling freely,
+    /// and no surface is at rest).
+    ///
+    /// For a step of length `d` along the unit in-plane direction `e`, the
+    /// segment to a top `Δ` higher has the direction `(cos θ e, sin θ)` with
+    /// `tan θ = Δ/d`, and its elevation against the force, with `u = −F/|F|`,
+    /// is `asin(A cos θ + B sin θ) = asin(C sin(θ + ψ))`, `A = e·u_xy`,
+    /// `B = u_z`, `C = √(A² + B²)`, `ψ = atan2(A, B)`. Keeping it within ±φ
+    /// gives `θ ∈ [−ψ − ω, −ψ + ω]`, `ω = asin(sin φ / C)`; when `C ≤ sin φ`
+    /// no segment along `e` can be steeper than φ.
+    pub fn new(force: Vector3<f64>, phi: f64, l: f64) -> Option<Self> {
+        let norm = force.norm();
+        if !(norm > 0.0) || !norm.is_finite() {
+            return None;
+        }
+        let u = -force / norm;
+        // a bottom held exactly vertical (u_z = ±rounding) still holds the
+        // rice against its low wall: treat it as the limit u_z → 0⁺
+        if u.z < -1e-9 {
+            return None;
+        }
+        let uz = u.z.max(1e-12);
+        let mut rise = [(f64::NEG_INFINITY, f64::INFINITY); 4];
+        for (k, &(di, dj)) in DIRECTIONS.iter().enumerate() {
+            let d = l * ((di * di + dj * dj) as f64).sqrt();
+            let a = (di as f64 * u.x + dj as f64 * u.y) * l / d;
+            let c = a.hypot(uz);
+            if c <= phi.sin() {
+                continue;
+            }
+            let psi = a.atan2(uz);
+            let omega = (phi.sin() / c).asin();
+            let half_pi = std::f64::consts::FRAC_PI_2;
+            let lo = -psi - omega;
+            let hi = -psi + omega;
+            rise[k] = (
+                if lo <= -half_pi { f64::NEG_INFINITY } else { d * lo.tan() },
+                if hi >= half_pi { f64::INFINITY } else { d * hi.tan() },
+            );
+        }
+        Some(Self { rise })
+    }
+}
+
+impl Repose {
+    /// The pairs of neighbouring cells over the bottom.
+    pub fn new(hf: &Heightfield) -> Self {
+        let n = hf.n as isize;
+        let mut pairs = Vec::new();
+        for &c in hf.inside_cells() {
+            let (i, j) = ((c % hf.n) as isize, (c / hf.n) as isize);
+            for (k, &(di, dj)) in DIRECTIONS.iter().enumerate() {
+                let (ti, tj) = (i + di, j + dj);
+                if (0..n).contains(&ti) && (0..n).contains(&tj) {
+                    let to = (tj * n + ti) as usize;
+                    if hf.inside[to] {
+                        pairs.push(Pair { from: c as u32, to: to as u32, dir: k as u8 });
+                    }
+                }
+            }
+        }
+        Self { pairs, l: hf.l }
+    }
+
+    /// Moves rice down every slope steeper than the limits until none moves
+    /// more than `tolerance` (m) in a sweep, at most `max_sweeps` sweeps.
+    /// Returns the sweeps taken.
+    pub fn settle(&self, heights: &mut [f64], limits: &SlopeLimits, tolerance: f64, max_sweeps: usize) -> usize {
+        for sweep in 0..max_sweeps {
+            let moved = if sweep % 2 == 0 {
+                self.sweep(heights, limits, self.pairs.iter())
+            } else {
+                self.sweep(heights, limits, self.pairs.iter().rev())
+            };
+            if moved <= tolerance {
+                return sweep + 1;
+            }
+        }
+        max_sweeps
+    }
+
+    /// One sweep; returns the largest height moved.
+    fn sweep<'a>(&self, h: &mut [f64], limits: &SlopeLimits, pairs: impl Iterator<Item = &'a Pair>) -> f64 {
+        let mut largest: f64 = 0.0;
+        for p in pairs {
+            let (a, b) = (p.from as usize, p.to as usize);
+            let (lo, hi) = limits.rise[p.dir as usize];
+            let rise = h[b] - h[a];
+            let t = if rise > hi {
+                ((rise - hi) / 2.0).min(h[b])
+            } else if rise < lo {
+                -((lo - rise) / 2.0).min(h[a])
+            } else {
+                continue;
+            };
+            h[b] -= t;
+            h[a] += t;
+            largest = largest.max(t.abs());
+        }
+        largest
+    }
+
+    /// The largest excess (m) of any pair over its limits that could still
+    /// move (its higher cell holds rice): 0 when settled. For the tests.
+    pub fn largest_excess(&self, heights: &[f64], limits: &SlopeLimits) -> f64 {
+        self.pairs
+            .iter()
+            .map(|p| {
+                let (a, b) = (heights[p.from as usize], heights[p.to as usize]);
+                let (lo, hi) = limits.rise[p.dir as usize];
+                let rise = b - a;
+                if rise > hi && b > 0.0 {
+                    rise - hi
+                } else if rise < lo && a > 0.0 {
+                    lo - rise
+                } else {
+                    0.0
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The cell spacing the pairs were built on (m).
+    pub fn spacing(&self) -> f64 {
+        self.l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::pan::{GRAVITY, Pan};
+
+    fn level() -> Vector3<f64> {
+        Vector3::new(0.0, 0.0, -GRAVITY)
+    }
+
+    #[test]
+    fn level_limits_are_the_repose_angle_both_ways() {
+        let phi = 30f64.to_radians();
+        let lim = SlopeLimits::new(level(), phi, 0.01).unwrap();
+        let t = phi.tan();
+        assert!((lim.rise[0].1 - 0.01 * t).abs() < 1e-15 && (lim.rise[0].0 + 0.01 * t).abs() < 1e-15);
+        let diag = 0.01 * 2f64.sqrt() * t;
+        assert!((lim.rise[2].1 - diag).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_tilt_shifts_the_limits_by_the_tilt() {
+        // force toward +x at 20°: along +x the surface may rise between 20° − φ and 20° + φ
+        let tau = 20f64.to_radians();
+        let phi = 30f64.to_radians();
+        let f = Vector3::new(tau.sin(), 0.0, -tau.cos()) * GRAVITY;
+        let lim = SlopeLimits::new(f, phi, 0.01).unwrap();
+        assert!((lim.rise[0].0 - 0.01 * (tau - phi).tan()).abs() < 1e-12);
+        assert!((lim.rise[0].1 - 0.01 * (tau + phi).tan()).abs() < 1e-12);
+        // pressing away from the bottom: no rest shape
+        assert!(SlopeLimits::new(Vector3::new(0.0, 0.0, 1.0), phi, 0.01).is_none());
+        assert!(SlopeLimits::new(Vector3::zeros(), phi, 0.01).is_none());
+    }
+
+    #[test]
+    fn a_column_collapses_to_the_repose_angle_and_keeps_its_volume() {
+        let pan = Pan::thesis();
+        let mut hf = Heightfield::new(&pan, 41, false);
+        hf.fill_cell(20 * 41 + 20, 2e-4);
+        let r = Repose::new(&hf);
+        let lim = SlopeLimits::new(level(), 30f64.to_radians(), hf.l).unwrap();
+        let before = hf.height_volume();
+        r.settle(&mut hf.heights, &lim, 1e-9, 10_000);
+        assert!((hf.height_volume() - before).abs() < 1e-15);
+        assert!(r.largest_excess(&hf.heights, &lim) < 1e-8);
+        assert!(hf.heights.iter().all(|&h| h >= 0.0));
+        // a cone of 30°: 200 cm³ stands about (3V tan²φ/π)^(1/3) ≈ 4.1 cm
+        let top = hf.heights.iter().copied().fold(0.0, f64::max);
+        assert!((0.03..0.055).contains(&top), "top {top}");
+    }
+}
