@@ -62,3 +62,13 @@ fn print_scenarios() {
         }
     }
 }
+
+#[test]
+#[ignore]
+fn print_grid_table() {
+    use chahan::report::grid::{GridPlan, grid_table, markdown};
+    let plan = GridPlan { recordings: vec!["slide"], grids: vec![21, 41, 81], reference: 161 };
+    let start = std::time::Instant::now();
+    let t = grid_table(&plan, &mut || eprintln!("{:.1} s", start.elapsed().as_secs_f64())).unwrap();
+    println!("{}", markdown(&t));
+}

@@ -41,15 +41,46 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
     }
 }
 
-/// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least)
+/// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least),
+/// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 257.6, 942.4, 1, 200),
+    ("throw-out", 440.1, 759.9, 1, 75),
     ("flip", 0.0, 1200.0, 1, 100),
-    ("shake", 1200.0, 0.0, 0, 0),
+    // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
+    ("shake", 103.4, 1096.6, 0, 0),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
+
+/// FNV-1a (64 bit) and length of each recording's full trace under
+/// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
+const THESIS_TRACES: [(&str, u64, usize); 6] = [
+    ("slide", 0x9808821c4ca1bfbf, 1405940),
+    ("tosses", 0xda0773f04afde31f, 944100),
+    ("throw-out", 0xb89f905e4dfaf000, 634476),
+    ("flip", 0x0d7022897fe8a2e9, 667225),
+    ("shake", 0x507d99a333cc7b4d, 702871),
+    ("spin", 0x87ccfe9f2ceff019, 695962),
+];
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+#[test]
+fn the_thesis_model_replays_every_recording_as_before() {
+    let scene = temp("thesis-scene.json");
+    std::fs::write(&scene, r#"{"model": "thesis"}"#).unwrap();
+    for (name, hash, len) in THESIS_TRACES {
+        let t = temp(&format!("{name}-thesis.trace.jsonl"));
+        let options =
+            ReplayOptions { scene: Some(scene.clone()), trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() };
+        replay(&bundled(name), &options).unwrap();
+        let bytes = std::fs::read(t).unwrap();
+        assert_eq!((fnv1a(&bytes), bytes.len()), (hash, len), "{name}");
+    }
+}
 
 #[test]
 fn golden_summaries() {

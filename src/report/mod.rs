@@ -9,6 +9,7 @@
 //! accuracy and cost on the bundled BROAD trials, and how far the rice in
 //! flight is from a free-fall parabola.
 
+pub mod grid;
 pub mod output;
 
 use std::path::{Path, PathBuf};
@@ -236,6 +237,8 @@ pub struct Report {
     pub ballistic: Vec<Ballistic>,
     /// Slope of log(CoM error) over log(dt) per recording and grid (the convergence order).
     pub dt_slopes: Vec<DtSlope>,
+    /// Grid convergence of both models against a fine reference grid.
+    pub grid_convergence: grid::GridTable,
 }
 
 /// The grids of table 4.1 (heightfield cells per side).
@@ -256,6 +259,8 @@ pub struct Plan {
     pub filters: Vec<Filter>,
     /// Steps timed for table 4.2.
     pub upper_steps: usize,
+    /// The grid-convergence table.
+    pub grid: grid::GridPlan,
 }
 
 impl Plan {
@@ -267,6 +272,7 @@ impl Plan {
                 settings: vec![(21, 240.0), (39, 240.0)],
                 filters: vec![Filter::ClippedVqf],
                 upper_steps: 200,
+                grid: grid::GridPlan::new(true),
             }
         } else {
             let settings = GRIDS.iter().flat_map(|&g| STEPS_HZ.iter().map(move |&h| (g, h))).collect();
@@ -275,13 +281,14 @@ impl Plan {
                 settings,
                 filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
+                grid: grid::GridPlan::new(false),
             }
         }
     }
 
     /// Work units, for the progress bar.
     pub fn units(&self) -> u64 {
-        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64
+        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64 + self.grid.units()
     }
 }
 
@@ -658,6 +665,8 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     let upper = vec![upper_cost(2, plan.upper_steps)?, upper_cost(4, plan.upper_steps)?];
     progress("");
     let slopes = dt_slopes(&grid);
+    progress("grid convergence");
+    let grid_convergence = grid::grid_table(&plan.grid, &mut || progress(""))?;
     Ok(Report {
         machine: Machine::here(),
         quick,
@@ -668,5 +677,6 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
         upper_cost: upper,
         ballistic,
         dt_slopes: slopes,
+        grid_convergence,
     })
 }

@@ -116,6 +116,7 @@ pub fn markdown(r: &Report) -> String {
         s,
         "\nPlots: `work_precision.svg` (error against CPU time per simulated second, a curve per grid, a point per step), `cost_per_cells.svg` (step cost against field cells).\n"
     );
+    s.push_str(&super::grid::markdown(&r.grid_convergence));
     let _ = writeln!(s, "## The upper rice as free particles or as the probability field (table 4.2)\n");
     let _ = writeln!(
         s,
