@@ -2,33 +2,49 @@
 //! of CI). Each iteration steps a copy of the same prepared state.
 
 use chahan::report::bench_toss as toss;
+use chahan::sim::pan::PanPose;
+use chahan::sim::params::Model;
 use chahan::sim::{Scene, Simulator};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 
 /// A simulator with `n²` heightfield cells and `(n+2)³` field cells, stepped
 /// `seconds` into a toss (0.25 s: all the rice in the air).
-fn prepared(n: usize, seconds: f64) -> Simulator {
-    let scene = Scene { heightfield_cells: n, field_layers: n + 2, ..Scene::default() };
+fn prepared(n: usize, seconds: f64, model: Model, motion: fn(f64) -> PanPose) -> Simulator {
+    let scene = Scene { heightfield_cells: n, field_layers: n + 2, model, ..Scene::default() };
     let mut sim = Simulator::new(scene, 1).unwrap();
     let dt = sim.scene().dt;
     for k in 0..(seconds / dt) as usize {
-        sim.step(&toss(k as f64 * dt));
+        sim.step(&motion(k as f64 * dt));
     }
     sim
 }
 
+/// The pan held at 20°, the rice sliding and settling against the low wall.
+fn tilted(_: f64) -> PanPose {
+    PanPose::tilted(0.0, 20f64.to_radians())
+}
+
 fn steps(c: &mut Criterion) {
-    for (name, n, at) in [("air 21²/23³", 21, 0.25), ("air 39²/41³", 39, 0.25), ("rest 21²/23³", 21, 0.0)] {
-        let sim = prepared(n, at);
-        let pose = toss(at);
-        c.bench_function(&format!("step {name}"), |b| {
-            b.iter_batched_ref(|| sim.clone(), |s| s.step(&pose), BatchSize::SmallInput)
-        });
+    let cases: [(&str, usize, f64, fn(f64) -> PanPose); 5] = [
+        ("air 21²/23³", 21, 0.25, toss),
+        ("air 39²/41³", 39, 0.25, toss),
+        ("air 81²/83³", 81, 0.25, toss),
+        ("rest 21²/23³", 21, 0.0, toss),
+        ("tilted 20° 21²/23³", 21, 0.5, tilted),
+    ];
+    for model in [Model::Granular, Model::Thesis] {
+        for (name, n, at, motion) in cases {
+            let sim = prepared(n, at, model, motion);
+            let pose = motion(at);
+            c.bench_function(&format!("step {model:?} {name}"), |b| {
+                b.iter_batched_ref(|| sim.clone(), |s| s.step(&pose), BatchSize::SmallInput)
+            });
+        }
     }
 }
 
 fn stages(c: &mut Criterion) {
-    let mut sim = prepared(21, 0.25);
+    let mut sim = prepared(21, 0.25, Model::Granular, toss);
     sim.set_profiling(true);
     let pose = toss(0.25);
     let mut acc = [0.0f64; 4];

@@ -19,6 +19,12 @@ pub struct Granular {
     repose: Repose,
     rim: Rim,
     band: Vec<(usize, f64)>,
+    /// The force and heights the last pass left: a step that changes
+    /// neither (a pan held still, rice at rest) needs no new pass.
+    settled: Option<(Vector3<f64>, Vec<f64>)>,
+    /// The force the surface responds to, `F` low-passed over
+    /// [`Params::response_time`] (`None` before the first step).
+    felt: Option<Vector3<f64>>,
 }
 
 impl Granular {
@@ -28,6 +34,8 @@ impl Granular {
             repose: Repose::new(hf),
             rim: Rim::new(pan, hf),
             band: hf.wall_band(pan, params.wall_band),
+            settled: None,
+            felt: None,
         })
     }
 
@@ -49,6 +57,44 @@ impl Granular {
     /// The rice above the rim's caps, taken out of the heightfield.
     pub fn spill(&self, hf: &mut Heightfield, force: Option<Vector3<f64>>) -> Vec<Spill> {
         self.rim.spill(hf, force)
+    }
+
+    /// The force the surface responds to: `F` through a first-order low-pass
+    /// of time constant `tau`, exact over any `dt` (`k = 1 − e^{−dt/τ}`), so
+    /// a vibration far faster than the rice can flow does not tip it over
+    /// the rim while a held tilt is felt in full within a few `τ`.
+    fn feel(&mut self, force: Vector3<f64>, dt: f64, tau: f64) -> Vector3<f64> {
+        let k = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
+        let felt = match self.felt {
+            Some(f) => f + (force - f) * k,
+            None => force,
+        };
+        self.felt = Some(felt);
+        felt
+    }
+
+    /// Settles and spills under `force`, unless the last pass ended in
+    /// exactly this state (same force, same heights): its result then holds.
+    pub fn pass(&mut self, hf: &mut Heightfield, force: Vector3<f64>, dt: f64, params: &Params) -> Vec<Spill> {
+        let force = self.feel(force, dt, params.response_time);
+        if self.settled.as_ref().is_some_and(|(f, h)| *f == force && *h == hf.heights) {
+            return Vec::new();
+        }
+        let sweeps = self.settle(hf, force, params);
+        let spills = self.spill(hf, Some(force));
+        if sweeps >= Self::max_sweeps(hf) || !spills.is_empty() {
+            // not at rest yet: the next step carries on
+            self.settled = None;
+            return spills;
+        }
+        match self.settled.as_mut() {
+            Some((f, h)) => {
+                *f = force;
+                h.clone_from(&hf.heights);
+            }
+            None => self.settled = Some((force, hf.heights.clone())),
+        }
+        spills
     }
 }
 
@@ -77,11 +123,10 @@ impl Simulator {
     /// One granular step inside the pan: the lattice model in metres, the
     /// angle of repose, then the rice over the rim leaves as particles.
     pub(super) fn step_granular(&mut self, force: Vector3<f64>, tilt_rate: f64, pose: &PanPose) -> InnerStep {
-        let Some(g) = self.granular.as_ref() else { return InnerStep::default() };
+        let Some(g) = self.granular.as_mut() else { return InnerStep::default() };
         let (dt, p) = (self.scene.dt, &self.scene.params);
         let info = self.inner.step_granular(driving_force(&self.inner, force), tilt_rate, dt, p, &g.band);
-        g.settle(&mut self.inner, force, p);
-        let spills = g.spill(&mut self.inner, Some(force));
+        let spills = g.pass(&mut self.inner, force, dt, p);
         self.release(&spills, pose);
         info
     }

@@ -111,6 +111,11 @@ pub struct Params {
     /// the wall, on top of the pan's own velocity. 0.3 m/s: a grain sliding
     /// a few centimetres down a 60° slope.
     pub spill_speed: f64,
+    /// Time constant (s) of the rice surface's response to the force: the
+    /// repose and rim rules see the force low-passed over this time, as rice
+    /// needs time to flow. 0.05 s, about `√(2 l/g)` for a grain to slide
+    /// one 1.5 cm cell under gravity; a 50 Hz buzz is felt at under a tenth.
+    pub response_time: f64,
 }
 
 /// Which model moves the rice inside the pan.
@@ -160,6 +165,7 @@ impl Default for Params {
             wall_band: 0.0155,
             settle_tolerance: 1e-6,
             spill_speed: 0.3,
+            response_time: 0.05,
         }
     }
 }
@@ -179,7 +185,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 26] = [
+        let checks: [(&'static str, f64, bool, &'static str); 27] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -216,6 +222,7 @@ impl Params {
                 "0 < settle_tolerance <= 1e-3 m",
             ),
             ("spill_speed", self.spill_speed, (0.0..=10.0).contains(&self.spill_speed), "0 to 10 m/s"),
+            ("response_time", self.response_time, (0.0..=1.0).contains(&self.response_time), "0 to 1 s"),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {

@@ -144,6 +144,9 @@ impl Repose {
             } else {
                 continue;
             };
+            if t == 0.0 {
+                continue;
+            }
             h[b] -= t;
             h[a] += t;
             largest = largest.max(t.abs());
