@@ -43,6 +43,177 @@ fn lost(sim: &Simulator) -> f64 {
     t.outer + t.spilled + t.upper
 }
 
+const GRIDS: [usize; 3] = [21, 41, 81];
+
+#[test]
+fn held_at_20_degrees_nothing_spills_and_the_pile_stays_below_the_wall() {
+    for n in GRIDS {
+        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut sim, tilt(20.0), 4.0);
+        assert_eq!(lost(&sim), 0.0, "{n}²");
+        assert!(highest(&sim) <= 0.066, "{n}²: {}", highest(&sim));
+        // the rice slid to the low (+x) side
+        assert!(sim.inner.centroid().unwrap().x > 0.03, "{n}²");
+        assert!(excess(&sim, &tilt(20.0)) <= 2e-6, "{n}²");
+    }
+}
+
+#[test]
+fn tilted_and_levelled_again_the_surface_is_within_the_repose_angle() {
+    for n in GRIDS {
+        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut sim, tilt(20.0), 3.0);
+        hold(&mut sim, PanPose::default(), 2.0);
+        let level = PanPose::default();
+        assert!(excess(&sim, &level) <= 2e-6, "{n}²: {}", excess(&sim, &level));
+        assert!(highest(&sim) <= 0.066, "{n}²");
+        // a slope, not a wall: the pile leans on the low side but rises less than 30° to it
+        let lim = SlopeLimits::new(force(&level), 30f64.to_radians(), sim.inner.l).unwrap();
+        assert!(lim.rise[0].1 > 0.0);
+        assert!(sim.inner.centroid().unwrap().x > 0.02, "{n}²");
+        assert_eq!(lost(&sim), 0.0);
+    }
+}
+
+#[test]
+fn held_at_60_degrees_most_of_the_rice_leaves_within_2_s() {
+    for n in GRIDS {
+        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut sim, tilt(60.0), 2.0);
+        let t = sim.totals();
+        assert!(t.inner < 0.5 * 1.2e-3, "{n}²: {t:?}");
+        assert!(highest(&sim) <= 0.066, "{n}²");
+        assert!((t.sum() - 1.2e-3).abs() < 1e-15, "{n}²");
+    }
+}
+
+#[test]
+fn held_at_90_degrees_all_of_it_leaves_as_particles_and_falls() {
+    for n in GRIDS {
+        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut sim, PanPose::tilted(0.5 * std::f64::consts::PI, 0.0), 0.3);
+        // pitch +90° about x: the low wall is at −y; the rice leaves over it as particles
+        let ps = &sim.particles.as_ref().unwrap().list;
+        assert!(!ps.is_empty(), "{n}²");
+        assert!(ps.iter().all(|p| p.position.z < 0.0 && p.velocity.z < 0.0), "{n}²: they fall");
+        hold(&mut sim, PanPose::tilted(0.5 * std::f64::consts::PI, 0.0), 2.0);
+        let t = sim.totals();
+        assert_eq!((t.inner, t.upper, t.outer), (0.0, 0.0, 0.0), "{n}²: {t:?}");
+        assert!((t.spilled - 1.2e-3).abs() < 1e-15, "{n}²");
+    }
+}
+
+#[test]
+fn without_an_outer_region_spilled_rice_counts_as_spilled_at_once() {
+    let s = Scene { regions: chahan::sim::Regions { upper: false, outer: false }, ..scene(21) };
+    let mut sim = Simulator::new(s, 1).unwrap();
+    hold(&mut sim, tilt(60.0), 2.0);
+    let t = sim.totals();
+    assert!(t.spilled > 0.6e-3 && t.outer == 0.0, "{t:?}");
+    assert!((t.sum() - 1.2e-3).abs() < 1e-15);
+}
+
+#[test]
+fn an_overfull_scene_overflows_at_the_start_and_says_how_much() {
+    let s = Scene { rice_volume: 0.012, ..scene(21) };
+    let sim = Simulator::new(s, 1).unwrap();
+    let t = sim.totals();
+    let capacity = sim.inner.inside_cells().len() as f64 * sim.inner.l.powi(2) * 0.066;
+    assert!((t.inner - capacity).abs() < 1e-12, "{t:?}");
+    assert!((t.overflow - (0.012 - capacity)).abs() < 1e-12 && t.spilled == t.overflow);
+    assert!(highest(&sim) <= 0.066 + 1e-15);
+    assert!((t.sum() - 0.012).abs() < 1e-15);
+    // a scene that fits does not overflow
+    assert_eq!(Simulator::new(scene(21), 1).unwrap().totals().overflow, 0.0);
+}
+
+#[test]
+fn the_thesis_model_keeps_everything_in_the_pan() {
+    let s = Scene { model: Model::Thesis, rice_volume: 0.012, ..scene(21) };
+    let mut sim = Simulator::new(s, 1).unwrap();
+    assert_eq!(sim.totals().overflow, 0.0);
+    hold(&mut sim, PanPose::tilted(0.5 * std::f64::consts::PI, 0.0), 1.0);
+    assert!((sim.totals().inner - 0.012).abs() < 1e-12);
+}
+
+#[test]
+fn the_resting_shape_is_the_same_on_every_grid() {
+    // CoM after a 20° tilt and levelling, and the share poured at 60°, per grid
+    let run = |n: usize| {
+        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut sim, tilt(20.0), 3.0);
+        hold(&mut sim, PanPose::default(), 1.0);
+        let com = sim.centre_of_mass().unwrap();
+        let mut pour = Simulator::new(scene(n), 1).unwrap();
+        hold(&mut pour, tilt(60.0), 2.0);
+        (com, lost(&pour) / 1.2e-3)
+    };
+    let (fine, fine_poured) = run(81);
+    for n in [21, 41] {
+        let (com, poured) = run(n);
+        assert!((com - fine).norm() < 0.01, "{n}²: {com:?} vs {fine:?}");
+        assert!((poured - fine_poured).abs() < 0.1, "{n}²: {poured} vs {fine_poured}");
+    }
+}
+
+#[test]
+fn a_bad_repose_angle_is_refused_with_its_key() {
+    let s = Scene { params: Params { repose_deg: 95.0, ..Params::default() }, ..Scene::default() };
+    let e = Simulator::new(s, 1).err().unwrap().to_string();
+    assert!(e.contains("repose_deg") && e.contains("0 < repose_deg < 90"), "{e}");
+}
+
+fn random_force() -> impl Strategy<Value = Vector3<f64>> {
+    // tilts up to 89° in any direction, with some sideways acceleration
+    (0.0..89f64, 0.0..std::f64::consts::TAU, 0.5..3.0f64).prop_map(|(tilt, az, g)| {
+        let t = tilt.to_radians();
+        Vector3::new(t.sin() * az.cos(), t.sin() * az.sin(), -t.cos()) * (g * GRAVITY)
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn settling_leaves_no_slope_above_the_repose_angle(
+        n in 11usize..=81,
+        f in random_force(),
+        phi in 20.0..45f64,
+        seed in 0u64..1000,
+    ) {
+        use rand::{Rng, SeedableRng};
+        let pan = chahan::sim::pan::Pan::thesis();
+        let mut hf = chahan::sim::heightfield::Heightfield::new(&pan, n, false);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        for &c in hf.inside_cells().to_vec().iter() {
+            hf.heights[c] = if rng.random::<f64>() < 0.3 { rng.random::<f64>() * 0.1 } else { 0.0 };
+        }
+        let before = hf.height_volume();
+        let r = Repose::new(&hf);
+        let lim = SlopeLimits::new(f, phi.to_radians(), hf.l).unwrap();
+        r.settle(&mut hf.heights, &lim, 1e-9, 100_000);
+        prop_assert!(r.largest_excess(&hf.heights, &lim) <= 1e-8);
+        prop_assert!((hf.height_volume() - before).abs() <= 1e-12 * before);
+        prop_assert!(hf.heights.iter().all(|h| h.is_finite() && *h >= 0.0));
+    }
+
+    #[test]
+    fn a_tilted_pan_conserves_volume_and_rests_within_the_repose_angle(
+        n in 11usize..=81,
+        pitch in -25.0..25f64,
+        roll in -25.0..25f64,
+    ) {
+        let pose = PanPose::tilted(pitch.to_radians(), roll.to_radians());
+        let mut sim = Simulator::new(scene(n), 5).unwrap();
+        hold(&mut sim, pose, 1.5);
+        let t = sim.totals();
+        prop_assert!((t.sum() - 1.2e-3).abs() <= 1e-12 * 1.2e-3, "{:?}", t);
+        prop_assert!(sim.inner.heights.iter().all(|h| h.is_finite() && *h >= 0.0));
+        prop_assert!(highest(&sim) <= 0.066);
+        prop_assert!(excess(&sim, &pose) <= 2e-6, "excess {}", excess(&sim, &pose));
+    }
+}
+
 #[test]
 #[ignore]
 fn print_scenarios() {

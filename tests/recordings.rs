@@ -46,10 +46,10 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 440.1, 759.9, 1, 75),
+    ("throw-out", 94.1, 1105.9, 1, 200),
     ("flip", 0.0, 1200.0, 1, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 103.4, 1096.6, 0, 0),
+    ("shake", 252.7, 947.3, 0, 1000),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
 
@@ -240,3 +240,4 @@ fn a_play_with_a_calibration_file_stores_it_and_replays_identically() {
     assert!(chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]).status.success());
     assert_eq!(std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
 }
+

@@ -45,9 +45,17 @@ fn accel(a: Vector3<f64>) -> PanPose {
 }
 
 #[test]
-fn ten_g_and_more_sideways_piles_the_rice_at_the_wall() {
+fn ten_g_and_more_sideways_throws_the_rice_over_the_wall() {
+    let sim = drive(Scene::default(), 0.25, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));
+    // the force on the rice is −a, 85° from the bottom's normal: the rice
+    // runs to the −x wall and over it
+    let ps = &sim.particles.as_ref().unwrap().list;
+    assert!(!ps.is_empty() && ps.iter().all(|p| p.position.x < -0.15), "over the −x rim");
     let sim = drive(Scene::default(), 2.0, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));
-    // the force on the rice is −a: it piles against the −x wall and stays in the pan
+    assert!(sim.totals().spilled > 0.9 * 1.2e-3, "{:?}", sim.totals());
+    // the thesis's model has no spilling: it piles against the −x wall and stays in the pan
+    let thesis = Scene { model: chahan::sim::params::Model::Thesis, ..Scene::default() };
+    let sim = drive(thesis, 2.0, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));
     assert!(sim.inner.centroid().unwrap().x < -0.05);
     assert_eq!(sim.totals().spilled, 0.0);
 }
@@ -90,13 +98,19 @@ fn upside_down_for_a_long_time_everything_falls_out() {
 }
 
 #[test]
-fn held_vertical_the_rice_lies_against_the_low_wall() {
-    let sim = drive(Scene::default(), 3.0, |_| PanPose::tilted(0.5 * std::f64::consts::PI, 0.0));
-    // pitch +90° about x: the force lies in the bottom plane toward −y, none of
-    // it points out of the pan (F·n ≤ 0), so nothing leaves
+fn held_vertical_all_the_rice_pours_over_the_low_rim() {
+    let vertical = |_| PanPose::tilted(0.5 * std::f64::consts::PI, 0.0);
+    let early = drive(Scene::default(), 0.2, vertical);
+    // pitch +90° about x: the force lies in the bottom plane toward −y, so
+    // nothing is thrown up (F·n ≤ 0); the low wall at −y is now the floor of
+    // a pan with no lid, and the rice leaves over its rim, falling
+    assert_eq!(early.conversions().inner_to_upper, 0);
+    let ps = &early.particles.as_ref().unwrap().list;
+    assert!(!ps.is_empty() && ps.iter().all(|p| p.position.z < 0.0), "falling below the pan");
+    let sim = drive(Scene::default(), 3.0, vertical);
     let t = sim.totals();
-    assert!((t.inner - 1.2e-3).abs() < 1e-12, "{t:?}");
-    assert!(sim.inner.centroid().unwrap().y < -0.05, "{:?}", sim.inner.centroid());
+    assert_eq!((t.inner, t.upper, t.outer), (0.0, 0.0, 0.0), "{t:?}");
+    assert!((t.spilled - 1.2e-3).abs() < 1e-12, "{t:?}");
 }
 
 #[test]
@@ -181,6 +195,9 @@ fn more_rice_than_the_pan_holds() {
     let sim = drive(Scene { rice_volume: 0.01, ..Scene::default() }, 1.5, toss);
     let t = sim.totals();
     assert!((t.sum() - 0.01).abs() < 1e-11);
+    // what the pan cannot hold below its rim overflowed at the start
+    let capacity = sim.inner.inside_cells().len() as f64 * sim.inner.l.powi(2) * 0.066;
+    assert!((t.overflow - (0.01 - capacity)).abs() < 1e-12, "{t:?}");
     assert_eq!(sim.conversions().inner_to_upper, 1);
 }
 

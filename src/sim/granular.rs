@@ -80,8 +80,13 @@ impl Granular {
         if self.settled.as_ref().is_some_and(|(f, h)| *f == force && *h == hf.heights) {
             return Vec::new();
         }
-        let sweeps = self.settle(hf, force, params);
+        let mut sweeps = self.settle(hf, force, params);
         let spills = self.spill(hf, Some(force));
+        if !spills.is_empty() {
+            // the cells cut down at the rim leave steeper slopes behind them:
+            // the rice runs after what left (and leaves next step)
+            sweeps = self.settle(hf, force, params);
+        }
         if sweeps >= Self::max_sweeps(hf) || !spills.is_empty() {
             // not at rest yet: the next step carries on
             self.settled = None;
