@@ -25,7 +25,10 @@ fn a_steady_tilt_moves_the_rice_downhill_and_piles_it_at_the_low_wall() {
     let hf = &sim.inner;
     let low: f64 = hf.inside_cells().iter().filter(|&&c| hf.centres[c].x > 0.08).map(|&c| hf.heights[c]).sum();
     let all: f64 = hf.inside_cells().iter().map(|&c| hf.heights[c]).sum();
-    assert!(low / all > 0.6, "{:.0}% of the rice lies within 8 cm of the low wall", 100.0 * low / all);
+    // (the granular surface stops sliding once it lies level against the force,
+    // within friction: a pile that leans on the low wall, not a wall of rice)
+    assert!(low / all > 0.45, "{:.0}% of the rice lies within 8 cm of the low wall", 100.0 * low / all);
+    assert!(hf.heights.iter().all(|&f| f <= 0.066), "no column above the wall");
     // and it stopped there: the last second moved the centroid by under 5 mm
     let before = rows[rows.len() - 240].com.unwrap();
     assert!((com - before).norm() < 0.005);
@@ -131,10 +134,19 @@ fn a_sideways_jerk_while_the_rice_is_up_throws_some_out() {
 #[test]
 fn a_tilt_only_scene_allocates_no_field_or_particles() {
     let scene = Scene { regions: Regions { upper: false, outer: false }, ..Scene::default() };
-    let mut sim = Simulator::new(scene, 1).unwrap();
+    let mut sim = Simulator::new(scene.clone(), 1).unwrap();
     assert!(sim.field.is_none() && sim.particles.is_none());
     let rows = run(&mut sim, |t| flip(0.5, t), 1.0);
-    // without an upper region the rice cannot leave the pan
+    // without an upper region the rice cannot be thrown up; it pours over
+    // the rim as the pan turns past the vertical and, with no outer region,
+    // counts as spilled at once
+    let end = rows.last().unwrap().totals;
+    assert!(end.spilled > 0.5 * RICE && end.outer == 0.0 && end.upper == 0.0, "{end:?}");
+    assert!(drift(&rows) < 1e-12);
+    // the thesis's model keeps it all in the pan
+    let thesis = Scene { model: chahan::sim::params::Model::Thesis, ..scene };
+    let mut sim = Simulator::new(thesis, 1).unwrap();
+    let rows = run(&mut sim, |t| flip(0.5, t), 1.0);
     assert!((rows.last().unwrap().totals.inner - RICE).abs() < 1e-12);
 }
 

@@ -49,8 +49,10 @@ impl Granular {
     pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params) -> usize {
         let Some(limits) = SlopeLimits::new(force, params.repose_deg.to_radians(), hf.l) else { return 0 };
         let max = Self::max_sweeps(hf);
-        let sweeps = self.repose.settle(&mut hf.heights, &limits, params.settle_tolerance, max);
-        hf.restore_volume();
+        let (sweeps, moved) = self.repose.settle(&mut hf.heights, &limits, params.settle_tolerance, max);
+        if moved {
+            hf.restore_volume();
+        }
         sweeps
     }
 

@@ -115,19 +115,21 @@ impl Repose {
 
     /// Moves rice down every slope steeper than the limits until none moves
     /// more than `tolerance` (m) in a sweep, at most `max_sweeps` sweeps.
-    /// Returns the sweeps taken.
-    pub fn settle(&self, heights: &mut [f64], limits: &SlopeLimits, tolerance: f64, max_sweeps: usize) -> usize {
+    /// Returns the sweeps taken and whether any rice moved at all.
+    pub fn settle(&self, heights: &mut [f64], limits: &SlopeLimits, tolerance: f64, max_sweeps: usize) -> (usize, bool) {
+        let mut any = false;
         for sweep in 0..max_sweeps {
             let moved = if sweep % 2 == 0 {
                 self.sweep(heights, limits, self.pairs.iter())
             } else {
                 self.sweep(heights, limits, self.pairs.iter().rev())
             };
+            any |= moved > 0.0;
             if moved <= tolerance {
-                return sweep + 1;
+                return (sweep + 1, any);
             }
         }
-        max_sweeps
+        (max_sweeps, any)
     }
 
     /// One sweep; returns the largest height moved.
