@@ -24,8 +24,11 @@ fn tilted(_: f64) -> PanPose {
     PanPose::tilted(0.0, 20f64.to_radians())
 }
 
+/// A benchmarked state: name, cells per side, seconds into the motion, the motion.
+type Case = (&'static str, usize, f64, fn(f64) -> PanPose);
+
 fn steps(c: &mut Criterion) {
-    let cases: [(&str, usize, f64, fn(f64) -> PanPose); 5] = [
+    let cases: [Case; 5] = [
         ("air 21²/23³", 21, 0.25, toss),
         ("air 39²/41³", 39, 0.25, toss),
         ("air 81²/83³", 81, 0.25, toss),

@@ -187,7 +187,11 @@ impl std::fmt::Display for ReplaySummary {
             e.spilled * 1e6
         )?;
         if e.overflow > 0.0 {
-            writeln!(f, "overflowed at the start (more rice than the pan holds): {:.1} cm³ of the spilled", e.overflow * 1e6)?;
+            writeln!(
+                f,
+                "overflowed at the start (more rice than the pan holds): {:.1} cm³ of the spilled",
+                e.overflow * 1e6
+            )?;
         }
         let c = &r.conversions;
         write!(

@@ -74,8 +74,12 @@ fn the_thesis_model_replays_every_recording_as_before() {
     std::fs::write(&scene, r#"{"model": "thesis"}"#).unwrap();
     for (name, hash, len) in THESIS_TRACES {
         let t = temp(&format!("{name}-thesis.trace.jsonl"));
-        let options =
-            ReplayOptions { scene: Some(scene.clone()), trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() };
+        let options = ReplayOptions {
+            scene: Some(scene.clone()),
+            trace: Some(t.clone()),
+            trace_every: 1,
+            ..ReplayOptions::default()
+        };
         replay(&bundled(name), &options).unwrap();
         let bytes = std::fs::read(t).unwrap();
         assert_eq!((fnv1a(&bytes), bytes.len()), (hash, len), "{name}");
@@ -240,4 +244,3 @@ fn a_play_with_a_calibration_file_stores_it_and_replays_identically() {
     assert!(chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]).status.success());
     assert_eq!(std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
 }
-

@@ -57,6 +57,16 @@ fn the_quick_report_writes_markdown_json_and_plots() {
     assert!(scripted.iter().all(|r| r["rmse_deg"].as_f64().unwrap() < 1.5), "{scripted:?}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("table 4.1") && md.contains("table 4.2") && md.contains("E5200"));
+    // the grid table: both models, coarser grids against a reference
+    let grid = &j["grid_convergence"];
+    let points = grid["points"].as_array().unwrap();
+    for model in ["granular", "thesis"] {
+        let own: Vec<_> = points.iter().filter(|p| p["model"] == model).collect();
+        assert!(own.iter().filter(|p| p["reference"] == true).count() == 1, "{model}");
+        assert!(own.iter().filter(|p| p["reference"] == false).all(|p| p["com_rmse_m"].as_f64().unwrap() > 0.0));
+    }
+    assert!(grid["orders"].as_array().unwrap().len() == 2);
+    assert!(md.contains("Grid convergence") && md.contains("Observed order"));
     let png = std::fs::read(out.join("work_precision.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     std::fs::remove_dir_all(out).ok();

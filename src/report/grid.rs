@@ -135,8 +135,7 @@ fn l1(a: &Run, reference: &Run, total: f64) -> f64 {
 
 /// Least-squares slope of `ln y` over `ln x`.
 pub fn log_slope(points: &[(f64, f64)]) -> Option<f64> {
-    let pts: Vec<(f64, f64)> =
-        points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| (p.0.ln(), p.1.ln())).collect();
+    let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| (p.0.ln(), p.1.ln())).collect();
     if pts.len() < 2 {
         return None;
     }
@@ -201,7 +200,10 @@ pub fn markdown(t: &GridTable) -> String {
         s,
         "Against the {reference}² reference of the same recording and model: RMSE of the rice's centre-of-mass trajectory (sampled at 120 Hz) and the L1 difference of the final heightfield over the total volume. `granular` is the default model; `thesis` the lattice model as printed.\n"
     );
-    let _ = writeln!(s, "| recording | model | n | cell (cm) | CoM RMSE (cm) | heightfield L1 | CoM height at the end (cm) | spilled (cm³) |");
+    let _ = writeln!(
+        s,
+        "| recording | model | n | cell (cm) | CoM RMSE (cm) | heightfield L1 | CoM height at the end (cm) | spilled (cm³) |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     for p in &t.points {
         let _ = writeln!(
@@ -220,7 +222,9 @@ pub fn markdown(t: &GridTable) -> String {
     let orders: Vec<String> = t
         .orders
         .iter()
-        .map(|o| format!("{} {}: {}", o.recording, model_name(o.model), o.order.map_or("-".into(), |v| format!("{v:.2}"))))
+        .map(|o| {
+            format!("{} {}: {}", o.recording, model_name(o.model), o.order.map_or("-".into(), |v| format!("{v:.2}")))
+        })
         .collect();
     let _ = writeln!(s, "\nObserved order (slope of log CoM RMSE over log cell size): {}\n", orders.join(", "));
     s

@@ -156,7 +156,9 @@ impl Heightfield {
         let f_n: Vector2<f64> = band
             .iter()
             .filter(|&&(c, _)| self.heights[c] > 0.0)
-            .map(|&(c, w)| self.centres[c].try_normalize(1e-12).unwrap_or_else(Vector2::zeros) * (w * self.heights[c] * l2))
+            .map(|&(c, w)| {
+                self.centres[c].try_normalize(1e-12).unwrap_or_else(Vector2::zeros) * (w * self.heights[c] * l2)
+            })
             .sum::<Vector2<f64>>()
             * params.t1;
         f_n.dot(&dir).max(0.0)

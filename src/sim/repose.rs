@@ -61,7 +61,7 @@ impl SlopeLimits {
     /// no segment along `e` can be steeper than φ.
     pub fn new(force: Vector3<f64>, phi: f64, l: f64) -> Option<Self> {
         let norm = force.norm();
-        if !(norm > 0.0) || !norm.is_finite() {
+        if norm <= 0.0 || !norm.is_finite() {
             return None;
         }
         let u = -force / norm;
@@ -116,7 +116,13 @@ impl Repose {
     /// Moves rice down every slope steeper than the limits until none moves
     /// more than `tolerance` (m) in a sweep, at most `max_sweeps` sweeps.
     /// Returns the sweeps taken and whether any rice moved at all.
-    pub fn settle(&self, heights: &mut [f64], limits: &SlopeLimits, tolerance: f64, max_sweeps: usize) -> (usize, bool) {
+    pub fn settle(
+        &self,
+        heights: &mut [f64],
+        limits: &SlopeLimits,
+        tolerance: f64,
+        max_sweeps: usize,
+    ) -> (usize, bool) {
         let mut any = false;
         for sweep in 0..max_sweeps {
             let moved = if sweep % 2 == 0 {

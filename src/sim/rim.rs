@@ -134,8 +134,13 @@ impl Rim {
             .filter(|s| s.0 > 0.0)
             .map(|&(v, rim, normal)| {
                 let at = rim / v;
-                let outward = normal.try_normalize(1e-12).unwrap_or_else(|| at.try_normalize(1e-12).unwrap_or(Vector2::x()));
-                Spill { at: Vector3::new(at.x, at.y, self.height), outward: Vector3::new(outward.x, outward.y, 0.0), volume: v }
+                let outward =
+                    normal.try_normalize(1e-12).unwrap_or_else(|| at.try_normalize(1e-12).unwrap_or(Vector2::x()));
+                Spill {
+                    at: Vector3::new(at.x, at.y, self.height),
+                    outward: Vector3::new(outward.x, outward.y, 0.0),
+                    volume: v,
+                }
             })
             .collect()
     }
