@@ -109,6 +109,12 @@ pub enum Command {
         /// Write every Nth step to the trace.
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         trace_every: u64,
+        /// Write the simulator's state at this simulated time (s) to `--state` (headless).
+        #[arg(long, requires = "state")]
+        state_at: Option<f64>,
+        /// Where `--state-at` writes the state (one JSON object).
+        #[arg(long, requires = "state_at")]
+        state: Option<PathBuf>,
         /// Print the summary as one JSON object.
         #[arg(long)]
         json: bool,

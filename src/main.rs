@@ -42,10 +42,26 @@ fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Devices) => devices::run(),
         Some(Command::Calibrate { remote: which, out }) => run_calibrate(which.device.as_deref(), which.emulate, out),
-        Some(Command::Replay { file, headless, speed, scene, seed, trace, trace_every, json, view }) => {
+        Some(Command::Replay {
+            file,
+            headless,
+            speed,
+            scene,
+            seed,
+            trace,
+            trace_every,
+            state_at,
+            state,
+            json,
+            view,
+        }) => {
             let (screenshot, screenshot_after) = (view.screenshot, view.screenshot_after);
-            let opts = ReplayOptions { scene, seed, trace, trace_every };
-            if !headless {
+            if let Some(t) = state_at.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+                return Err(UsageError(format!("--state-at must be a time of 0 s or more, not {t}")).into());
+            }
+            let state_at = state_at.zip(state);
+            let opts = ReplayOptions { scene, seed, trace, trace_every, state_at };
+            if !headless && opts.state_at.is_none() {
                 if !(speed.is_finite() && speed > 0.0) {
                     return Err(UsageError(format!("--speed must be a positive number, not {speed}")).into());
                 }

@@ -54,6 +54,9 @@ pub struct ReplayOptions {
     pub trace: Option<PathBuf>,
     /// Write every Nth step to the trace.
     pub trace_every: u64,
+    /// Write the simulator's state at the first step at or after this
+    /// simulated time (s) to [`ReplayOptions::state`].
+    pub state_at: Option<(f64, PathBuf)>,
 }
 
 /// What a replay reports.
@@ -154,14 +157,44 @@ fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Resul
     let prepared = Prepared::new(rec, path, opts, false)?;
     let mut pipeline = prepared.pipeline()?;
     let mut trace = TraceWriter::create(opts.trace.as_deref(), opts.trace_every)?;
+    let mut pending = opts.state_at.clone();
+    let mut last = None;
     let start = Instant::now();
     for s in &prepared.samples {
-        pipeline.push(s, &mut |r| trace.row(r));
+        pipeline.push(s, &mut |r| {
+            last = Some(*r);
+            trace.row(r);
+        });
+        if let (Some((at, out)), Some(row)) = (&pending, &last) {
+            if pipeline.sim().time() >= *at {
+                write_state(pipeline.sim(), row, out)?;
+                pending = None;
+            }
+        }
     }
-    let run = pipeline.finish(&mut |r| trace.row(r));
+    let run = pipeline.finish(&mut |r| {
+        last = Some(*r);
+        trace.row(r);
+    });
+    if let Some((at, out)) = pending {
+        match last.filter(|_| pipeline.sim().time() >= at) {
+            Some(row) => write_state(pipeline.sim(), &row, &out)?,
+            None => anyhow::bail!(
+                "--state-at {at} s: the replay ends at {:.3} s, before that; no state written",
+                pipeline.sim().time()
+            ),
+        }
+    }
     let wall = start.elapsed().as_secs_f64();
     trace.finish()?;
     Ok(prepared.summary(run, wall))
+}
+
+/// Writes the simulator's state (README: "State export") as one JSON object.
+fn write_state(sim: &Simulator, row: &crate::runtime::TraceRow, out: &Path) -> Result<()> {
+    let state = crate::sim::state::State::of(sim, crate::sim::state::PoseState { up: row.up, pos: row.pos });
+    let json = serde_json::to_string(&state)?;
+    std::fs::write(out, json + "\n").map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.display()))
 }
 
 impl std::fmt::Display for ReplaySummary {

@@ -244,3 +244,52 @@ fn a_play_with_a_calibration_file_stores_it_and_replays_identically() {
     assert!(chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]).status.success());
     assert_eq!(std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
 }
+
+#[test]
+fn the_state_at_a_time_is_written_as_one_json_object() {
+    let out = temp("slide-state.json");
+    let o = chahan(&[
+        "replay",
+        bundled("slide").to_str().unwrap(),
+        "--headless",
+        "--state-at",
+        "6.5",
+        "--state",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let t = j["t"].as_f64().unwrap();
+    assert!((6.5..6.55).contains(&t), "{t}");
+    let hf = &j["heightfield"];
+    let n = hf["n"].as_u64().unwrap() as usize;
+    let l = hf["cell_m"].as_f64().unwrap();
+    let heights: Vec<f64> = hf["heights_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let inside: Vec<bool> = hf["inside"].as_array().unwrap().iter().map(|v| v.as_bool().unwrap()).collect();
+    assert_eq!((heights.len(), inside.len()), (n * n, n * n));
+    assert!(heights.iter().zip(&inside).all(|(h, i)| *h >= 0.0 && (*i || *h == 0.0)));
+    let wall = j["wall_height_m"].as_f64().unwrap();
+    assert!((wall - 0.066).abs() < 1e-12 && heights.iter().all(|&h| h <= wall));
+    let inner = j["totals"]["inner"].as_f64().unwrap();
+    assert!((heights.iter().sum::<f64>() * l * l - inner).abs() < 1e-12 * inner.max(1e-9));
+    for key in ["upper", "outer", "spilled"] {
+        assert!(j["totals"][key].is_number(), "{key}");
+    }
+    assert_eq!(j["pose"]["up"].as_array().unwrap().len(), 3);
+    assert_eq!(j["pose"]["pos"].as_array().unwrap().len(), 3);
+    // after the end of the replay: refused, and nothing written
+    let late = temp("late-state.json");
+    let o = chahan(&["replay", bundled("slide").to_str().unwrap(), "--headless", "--state-at", "999", "--state"]);
+    assert!(!o.status.success());
+    let o = chahan(&[
+        "replay",
+        bundled("slide").to_str().unwrap(),
+        "--headless",
+        "--state-at",
+        "999",
+        "--state",
+        late.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("before that"));
+    assert!(!late.exists());
+}

@@ -20,6 +20,7 @@ pub mod particles;
 pub mod probability_field;
 pub mod repose;
 pub mod rim;
+pub mod state;
 
 use std::time::Instant;
 
