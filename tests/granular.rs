@@ -213,33 +213,3 @@ proptest! {
         prop_assert!(excess(&sim, &pose) <= 2e-6, "excess {}", excess(&sim, &pose));
     }
 }
-
-#[test]
-#[ignore]
-fn print_scenarios() {
-    for n in [21, 41, 81] {
-        for deg in [20.0, 60.0, 90.0] {
-            let mut sim = Simulator::new(scene(n), 1).unwrap();
-            hold(&mut sim, tilt(deg), 2.0);
-            let a = lost(&sim);
-            hold(&mut sim, tilt(deg), 3.0);
-            println!(
-                "n {n} tilt {deg}: lost after 2 s {:.1} cm³, 5 s {:.1} cm³, highest {:.2} cm, excess {:.2e}",
-                a * 1e6,
-                lost(&sim) * 1e6,
-                highest(&sim) * 100.0,
-                excess(&sim, &tilt(deg))
-            );
-        }
-    }
-}
-
-#[test]
-#[ignore]
-fn print_grid_table() {
-    use chahan::report::grid::{GridPlan, grid_table, markdown};
-    let plan = GridPlan { recordings: vec!["slide"], grids: vec![21, 41, 81], reference: 161 };
-    let start = std::time::Instant::now();
-    let t = grid_table(&plan, &mut || eprintln!("{:.1} s", start.elapsed().as_secs_f64())).unwrap();
-    println!("{}", markdown(&t));
-}

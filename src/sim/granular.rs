@@ -106,14 +106,14 @@ impl Granular {
 }
 
 /// The in-plane force that moves the rice along the bottom (2.9's `F_b`)
-/// less what the slope of its own surface already holds: a granular layer
+/// less what the slope of its own surface (mean `gradient`) already holds: a granular layer
 /// pressed down by `−F_z` whose surface rises by `∇f` pushes back with
 /// `−F_z ∇f` (its weight's pressure gradient), so the rice stops sliding
 /// once its surface lies level against the force (within friction `μ`)
 /// instead of climbing the low wall. With the force away from the bottom
 /// the thesis's `F_b` is used unchanged.
-pub fn driving_force(hf: &Heightfield, force: Vector3<f64>) -> nalgebra::Vector2<f64> {
-    if force.z >= 0.0 { force.xy() } else { force.xy() + hf.mean_gradient() * force.z }
+pub fn driving_force(gradient: nalgebra::Vector2<f64>, force: Vector3<f64>) -> nalgebra::Vector2<f64> {
+    if force.z >= 0.0 { force.xy() } else { force.xy() + gradient * force.z }
 }
 
 impl Simulator {
@@ -132,7 +132,8 @@ impl Simulator {
     pub(super) fn step_granular(&mut self, force: Vector3<f64>, tilt_rate: f64, pose: &PanPose) -> InnerStep {
         let Some(g) = self.granular.as_mut() else { return InnerStep::default() };
         let (dt, p) = (self.scene.dt, &self.scene.params);
-        let info = self.inner.step_granular(driving_force(&self.inner, force), tilt_rate, dt, p, &g.band);
+        let f_b = driving_force(g.repose.mean_gradient(&self.inner.heights), force);
+        let info = self.inner.step_granular(f_b, tilt_rate, dt, p, &g.band);
         let spills = g.pass(&mut self.inner, force, dt, p);
         self.release(&spills, pose);
         info

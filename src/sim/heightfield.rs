@@ -177,26 +177,6 @@ impl Heightfield {
             .collect()
     }
 
-    /// The mean gradient of the rice's surface (m per m), each forward
-    /// difference between two cells over the bottom weighted by the rice
-    /// the pair holds; zero when empty.
-    pub fn mean_gradient(&self) -> Vector2<f64> {
-        let n = self.n;
-        let (mut w, mut g) = (0.0, Vector2::zeros());
-        for &c in &self.inside_cells {
-            let (i, j) = (c % n, c / n);
-            for (next, axis) in [(i + 1 < n).then_some(c + 1), (j + 1 < n).then_some(c + n)].into_iter().zip(0..2) {
-                let Some(d) = next.filter(|&d| self.inside[d]) else { continue };
-                let weight = self.heights[c] + self.heights[d];
-                if weight > 0.0 {
-                    g[axis] += weight * (self.heights[d] - self.heights[c]) / self.l;
-                    w += weight;
-                }
-            }
-        }
-        if w > 0.0 { g * (2.0 / w) } else { g }
-    }
-
     /// Scales the heights to hold exactly `volume` after a rule that moved
     /// rice between cells (rounding only).
     pub fn restore_volume(&mut self) {

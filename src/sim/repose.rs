@@ -17,25 +17,19 @@
 //! depend on the cell size. Rice only moves between cells over the bottom,
 //! equal in area, so the volume is conserved to rounding.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 use super::heightfield::Heightfield;
 
 /// The neighbour offsets a pair is taken along: +x, +y and the diagonals.
 const DIRECTIONS: [(isize, isize); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
 
-/// Two neighbouring cells over the bottom, `to = from + DIRECTIONS[dir]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Pair {
-    from: u32,
-    to: u32,
-    dir: u8,
-}
-
-/// The neighbour pairs of a heightfield, built once per grid.
+/// The neighbour pairs of a heightfield, built once per grid: per
+/// direction `k`, the cells `(from, to)` over the bottom with
+/// `to = from + DIRECTIONS[k]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Repose {
-    pairs: Vec<Pair>,
+    pairs: [Vec<(u32, u32)>; 4],
     l: f64,
 }
 
@@ -97,7 +91,7 @@ impl Repose {
     /// The pairs of neighbouring cells over the bottom.
     pub fn new(hf: &Heightfield) -> Self {
         let n = hf.n as isize;
-        let mut pairs = Vec::new();
+        let mut pairs: [Vec<(u32, u32)>; 4] = Default::default();
         for &c in hf.inside_cells() {
             let (i, j) = ((c % hf.n) as isize, (c / hf.n) as isize);
             for (k, &(di, dj)) in DIRECTIONS.iter().enumerate() {
@@ -105,7 +99,7 @@ impl Repose {
                 if (0..n).contains(&ti) && (0..n).contains(&tj) {
                     let to = (tj * n + ti) as usize;
                     if hf.inside[to] {
-                        pairs.push(Pair { from: c as u32, to: to as u32, dir: k as u8 });
+                        pairs[k].push((c as u32, to as u32));
                     }
                 }
             }
@@ -125,11 +119,20 @@ impl Repose {
     ) -> (usize, bool) {
         let mut any = false;
         for sweep in 0..max_sweeps {
-            let moved = if sweep % 2 == 0 {
-                self.sweep(heights, limits, self.pairs.iter())
-            } else {
-                self.sweep(heights, limits, self.pairs.iter().rev())
-            };
+            let mut moved: f64 = 0.0;
+            for k in 0..4 {
+                let (dir, forward) = if sweep % 2 == 0 { (k, true) } else { (3 - k, false) };
+                let (lo, hi) = limits.rise[dir];
+                if lo == f64::NEG_INFINITY && hi == f64::INFINITY {
+                    continue;
+                }
+                let pairs = &self.pairs[dir];
+                moved = moved.max(if forward {
+                    sweep_pairs(heights, lo, hi, pairs.iter())
+                } else {
+                    sweep_pairs(heights, lo, hi, pairs.iter().rev())
+                });
+            }
             any |= moved > 0.0;
             if moved <= tolerance {
                 return (sweep + 1, any);
@@ -138,12 +141,52 @@ impl Repose {
         (max_sweeps, any)
     }
 
-    /// One sweep; returns the largest height moved.
-    fn sweep<'a>(&self, h: &mut [f64], limits: &SlopeLimits, pairs: impl Iterator<Item = &'a Pair>) -> f64 {
+    /// The rice's mean surface gradient (m per m) from the axis pairs, each
+    /// difference weighted by the rice the pair holds; zero when empty.
+    pub fn mean_gradient(&self, h: &[f64]) -> Vector2<f64> {
+        let mut g = [0.0; 2];
+        let mut w = 0.0;
+        for (axis, gk) in g.iter_mut().enumerate() {
+            for &(a, b) in &self.pairs[axis] {
+                let (fa, fb) = (h[a as usize], h[b as usize]);
+                w += fa + fb;
+                *gk += (fa + fb) * (fb - fa);
+            }
+        }
+        if w > 0.0 { Vector2::new(g[0], g[1]) * (2.0 / (w * self.l)) } else { Vector2::zeros() }
+    }
+
+    /// The largest excess (m) of any pair over its limits that could still
+    /// move (its higher cell holds rice): 0 when settled. For the tests.
+    pub fn largest_excess(&self, heights: &[f64], limits: &SlopeLimits) -> f64 {
         let mut largest: f64 = 0.0;
-        for p in pairs {
-            let (a, b) = (p.from as usize, p.to as usize);
-            let (lo, hi) = limits.rise[p.dir as usize];
+        for (k, pairs) in self.pairs.iter().enumerate() {
+            let (lo, hi) = limits.rise[k];
+            for &(a, b) in pairs {
+                let (a, b) = (heights[a as usize], heights[b as usize]);
+                let rise = b - a;
+                if rise > hi && b > 0.0 {
+                    largest = largest.max(rise - hi);
+                } else if rise < lo && a > 0.0 {
+                    largest = largest.max(lo - rise);
+                }
+            }
+        }
+        largest
+    }
+
+    /// The cell spacing the pairs were built on (m).
+    pub fn spacing(&self) -> f64 {
+        self.l
+    }
+}
+
+/// One pass over one direction's pairs; returns the largest height moved.
+fn sweep_pairs<'a>(h: &mut [f64], lo: f64, hi: f64, pairs: impl Iterator<Item = &'a (u32, u32)>) -> f64 {
+    let mut largest: f64 = 0.0;
+    for &(a, b) in pairs {
+        let (a, b) = (a as usize, b as usize);
+        {
             let rise = h[b] - h[a];
             let t = if rise > hi {
                 ((rise - hi) / 2.0).min(h[b])
@@ -159,33 +202,8 @@ impl Repose {
             h[a] += t;
             largest = largest.max(t.abs());
         }
-        largest
     }
-
-    /// The largest excess (m) of any pair over its limits that could still
-    /// move (its higher cell holds rice): 0 when settled. For the tests.
-    pub fn largest_excess(&self, heights: &[f64], limits: &SlopeLimits) -> f64 {
-        self.pairs
-            .iter()
-            .map(|p| {
-                let (a, b) = (heights[p.from as usize], heights[p.to as usize]);
-                let (lo, hi) = limits.rise[p.dir as usize];
-                let rise = b - a;
-                if rise > hi && b > 0.0 {
-                    rise - hi
-                } else if rise < lo && a > 0.0 {
-                    lo - rise
-                } else {
-                    0.0
-                }
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// The cell spacing the pairs were built on (m).
-    pub fn spacing(&self) -> f64 {
-        self.l
-    }
+    largest
 }
 
 #[cfg(test)]
