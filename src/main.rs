@@ -23,9 +23,23 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         None => app::replay::demo(),
         Some(Command::Devices) => app::devices::run(),
         Some(Command::Calibrate { remote, out }) => app::calibrate::command(&remote, out),
-        Some(Command::Replay { file, headless, speed, scene, seed, trace, trace_every, json, view }) => {
-            let opts = chahan::replay::ReplayOptions { scene, seed, trace, trace_every };
-            app::replay::command(&file, &opts, (!headless).then_some(speed), view, json)
+        Some(Command::Replay {
+            file,
+            headless,
+            speed,
+            scene,
+            seed,
+            trace,
+            trace_every,
+            state_at,
+            state,
+            json,
+            view,
+        }) => {
+            let state_at = app::replay::state_request(state_at, state)?;
+            let opts = chahan::replay::ReplayOptions { scene, seed, trace, trace_every, state_at };
+            let windowed = !headless && opts.state_at.is_none();
+            app::replay::command(&file, &opts, windowed.then_some(speed), view, json)
         }
         Some(Command::Play {
             remote,

@@ -7,10 +7,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::pipeline::{Pipeline, Summary, TraceError, TraceWriter};
+use crate::pipeline::{Pipeline, Summary, TraceError, TraceRow, TraceWriter};
 use crate::recording::{self, Recording, RecordingError};
 use crate::scene::{SceneFile, SceneFileError};
-use crate::sim::SceneError;
+use crate::sim::state::{PoseState, State};
+use crate::sim::{SceneError, Simulator};
 
 /// Why a recording could not be replayed.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +44,22 @@ pub enum ReplayError {
     /// The trace could not be written.
     #[error(transparent)]
     Trace(#[from] TraceError),
+    /// `--state-at` asked for a time after the replay's end.
+    #[error("--state-at {at} s: the replay ends at {end:.3} s, before that; no state written")]
+    StateAfterEnd {
+        /// The time asked for (s).
+        at: f64,
+        /// The replay's end (s).
+        end: f64,
+    },
+    /// The state file could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    State {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 /// The scene a recording replays with: `--scene` if given, else the header's, else the default.
@@ -72,6 +89,9 @@ pub struct ReplayOptions {
     pub trace: Option<PathBuf>,
     /// Write every Nth step to the trace.
     pub trace_every: u64,
+    /// Write the simulator's state at the first step at or after this
+    /// simulated time (s) to [`ReplayOptions::state`].
+    pub state_at: Option<(f64, PathBuf)>,
 }
 
 /// What a replay reports.
@@ -171,14 +191,42 @@ fn replay_recording(rec: &Recording, path: &Path, opts: &ReplayOptions) -> Resul
     let prepared = Prepared::new(rec, path, opts, false)?;
     let mut pipeline = prepared.pipeline()?;
     let mut trace = TraceWriter::create(opts.trace.as_deref(), opts.trace_every)?;
+    let mut pending = opts.state_at.clone();
+    let mut last = None;
     let start = Instant::now();
     for s in &prepared.samples {
-        pipeline.push(s, &mut |r| trace.row(r));
+        pipeline.push(s, &mut |r| {
+            last = Some(*r);
+            trace.row(r);
+        });
+        if let (Some((at, out)), Some(row)) = (&pending, &last) {
+            if pipeline.sim().time() >= *at {
+                write_state(pipeline.sim(), row, out)?;
+                pending = None;
+            }
+        }
     }
-    let run = pipeline.finish(&mut |r| trace.row(r));
+    let run = pipeline.finish(&mut |r| {
+        last = Some(*r);
+        trace.row(r);
+    });
+    if let Some((at, out)) = pending {
+        match last.filter(|_| pipeline.sim().time() >= at) {
+            Some(row) => write_state(pipeline.sim(), &row, &out)?,
+            None => return Err(ReplayError::StateAfterEnd { at, end: pipeline.sim().time() }),
+        }
+    }
     let wall = start.elapsed().as_secs_f64();
     trace.finish()?;
     Ok(prepared.summary(run, wall))
+}
+
+/// Writes the simulator's state (README: "State export") as one JSON object.
+fn write_state(sim: &Simulator, row: &TraceRow, out: &Path) -> Result<(), ReplayError> {
+    let state = State::of(sim, PoseState { up: row.up, pos: row.pos });
+    let failed = |source| ReplayError::State { path: out.to_path_buf(), source };
+    let json = serde_json::to_string(&state).map_err(|e| failed(e.into()))?;
+    std::fs::write(out, json + "\n").map_err(failed)
 }
 
 impl std::fmt::Display for ReplaySummary {
@@ -203,6 +251,13 @@ impl std::fmt::Display for ReplaySummary {
             e.outer * 1e6,
             e.spilled * 1e6
         )?;
+        if e.overflow > 0.0 {
+            writeln!(
+                f,
+                "overflowed at the start (more rice than the pan holds): {:.1} cm³ of the spilled",
+                e.overflow * 1e6
+            )?;
+        }
         let c = &r.conversions;
         write!(
             f,

@@ -24,6 +24,21 @@ fn sorted_percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize]
 }
 
+/// Least-squares slope of `ln y` over `ln x` (an observed order of
+/// convergence); points with `x` or `y` not above 0 are left out; `None`
+/// with fewer than two points or no spread in `x`.
+pub fn log_slope(points: &[(f64, f64)]) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.0 > 0.0 && p.1 > 0.0).map(|p| (p.0.ln(), p.1.ln())).collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
 /// Median of values over the last second of wall time (the overlay's
 /// figures; never read inside the simulation).
 #[derive(Debug, Default)]
@@ -59,5 +74,12 @@ mod tests {
         let hundred: Vec<f64> = (1..=100).map(f64::from).collect();
         assert_eq!(percentile(&hundred, 0.99), 99.0);
         assert_eq!(percentile(&hundred, 1.0), 100.0);
+    }
+
+    #[test]
+    fn the_order_of_a_power_law_is_its_exponent() {
+        let pts: Vec<(f64, f64)> = [0.01, 0.005, 0.0025].iter().map(|&h: &f64| (h, 3.0 * h * h)).collect();
+        assert!((log_slope(&pts).unwrap() - 2.0).abs() < 1e-12);
+        assert_eq!(log_slope(&pts[..1]), None);
     }
 }

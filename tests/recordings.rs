@@ -41,15 +41,50 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
     }
 }
 
-/// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least)
+/// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least),
+/// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 249.7, 950.3, 1, 200),
+    ("throw-out", 106.7, 1093.3, 1, 200),
     ("flip", 0.0, 1200.0, 1, 100),
-    ("shake", 1200.0, 0.0, 0, 0),
+    // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
+    ("shake", 249.2, 950.8, 0, 1000),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
+
+/// FNV-1a (64 bit) and length of each recording's full trace under
+/// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
+const THESIS_TRACES: [(&str, u64, usize); 6] = [
+    ("slide", 0x1867caaf62336e38, 1401004),
+    ("tosses", 0x8335121f2530f808, 944429),
+    ("throw-out", 0x5c5c3c92b49c7904, 633672),
+    ("flip", 0x5f1d67eebb089a8e, 663767),
+    ("shake", 0x438f325742ac7905, 700628),
+    ("spin", 0x112200748d842dc6, 694214),
+];
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+#[test]
+fn the_thesis_model_replays_every_recording_as_before() {
+    let scene = temp("thesis-scene.json");
+    std::fs::write(&scene, r#"{"model": "thesis"}"#).unwrap();
+    for (name, hash, len) in THESIS_TRACES {
+        let t = temp(&format!("{name}-thesis.trace.jsonl"));
+        let options = ReplayOptions {
+            scene: Some(scene.clone()),
+            trace: Some(t.clone()),
+            trace_every: 1,
+            ..ReplayOptions::default()
+        };
+        replay(&bundled(name), &options).unwrap();
+        let bytes = std::fs::read(t).unwrap();
+        assert_eq!((fnv1a(&bytes), bytes.len()), (hash, len), "{name}");
+    }
+}
 
 #[test]
 fn golden_summaries() {
@@ -208,4 +243,53 @@ fn a_play_with_a_calibration_file_stores_it_and_replays_identically() {
     assert!(stored.gyro_bias.is_some() && stored.accel().is_some());
     assert!(chahan(&["replay", &s(&rec), "--headless", "--trace", &s(&again)]).status.success());
     assert_eq!(std::fs::read(live).unwrap(), std::fs::read(again).unwrap());
+}
+
+#[test]
+fn the_state_at_a_time_is_written_as_one_json_object() {
+    let out = temp("slide-state.json");
+    let o = chahan(&[
+        "replay",
+        bundled("slide").to_str().unwrap(),
+        "--headless",
+        "--state-at",
+        "6.5",
+        "--state",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let t = j["t"].as_f64().unwrap();
+    assert!((6.5..6.55).contains(&t), "{t}");
+    let hf = &j["heightfield"];
+    let n = hf["n"].as_u64().unwrap() as usize;
+    let l = hf["cell_m"].as_f64().unwrap();
+    let heights: Vec<f64> = hf["heights_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let inside: Vec<bool> = hf["inside"].as_array().unwrap().iter().map(|v| v.as_bool().unwrap()).collect();
+    assert_eq!((heights.len(), inside.len()), (n * n, n * n));
+    assert!(heights.iter().zip(&inside).all(|(h, i)| *h >= 0.0 && (*i || *h == 0.0)));
+    let wall = j["wall_height_m"].as_f64().unwrap();
+    assert!((wall - 0.066).abs() < 1e-12 && heights.iter().all(|&h| h <= wall));
+    let inner = j["totals"]["inner"].as_f64().unwrap();
+    assert!((heights.iter().sum::<f64>() * l * l - inner).abs() < 1e-12 * inner.max(1e-9));
+    for key in ["upper", "outer", "spilled"] {
+        assert!(j["totals"][key].is_number(), "{key}");
+    }
+    assert_eq!(j["pose"]["up"].as_array().unwrap().len(), 3);
+    assert_eq!(j["pose"]["pos"].as_array().unwrap().len(), 3);
+    // after the end of the replay: refused, and nothing written
+    let late = temp("late-state.json");
+    let o = chahan(&["replay", bundled("slide").to_str().unwrap(), "--headless", "--state-at", "999", "--state"]);
+    assert!(!o.status.success());
+    let o = chahan(&[
+        "replay",
+        bundled("slide").to_str().unwrap(),
+        "--headless",
+        "--state-at",
+        "999",
+        "--state",
+        late.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("before that"));
+    assert!(!late.exists());
 }

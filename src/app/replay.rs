@@ -58,6 +58,14 @@ pub fn command(file: &Path, opts: &ReplayOptions, speed: Option<f64>, view: Scre
     }
 }
 
+/// `--state-at T --state FILE`: a time of 0 s or more, and where to write.
+pub fn state_request(at: Option<f64>, file: Option<std::path::PathBuf>) -> Result<Option<(f64, std::path::PathBuf)>> {
+    if let Some(t) = at.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+        return Err(UsageError(format!("--state-at must be a time of 0 s or more, not {t}")).into());
+    }
+    Ok(at.zip(file))
+}
+
 /// Prints a replay's summary (`json`: one object).
 fn print(summary: &ReplaySummary, json: bool) -> Result<()> {
     if json {

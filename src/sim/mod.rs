@@ -12,6 +12,7 @@
 pub mod conversion;
 pub mod convex_hull;
 mod counters;
+pub mod granular;
 pub mod heightfield;
 pub mod hypersurface;
 mod outputs;
@@ -19,8 +20,11 @@ pub mod pan;
 pub mod params;
 pub mod particles;
 pub mod probability_field;
+pub mod repose;
+pub mod rim;
 mod scene;
 mod simulator;
+pub mod state;
 
 pub use counters::StageTimes;
 pub use outputs::{ConversionCounts, Snapshot, StepInfo, Totals};

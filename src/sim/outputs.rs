@@ -20,6 +20,9 @@ pub struct Totals {
     pub outer: f64,
     /// Fallen to the floor.
     pub spilled: f64,
+    /// Of `spilled`, what the scene put in beyond what the pan holds and
+    /// overflowed at the start (not counted again in [`Totals::sum`]).
+    pub overflow: f64,
 }
 
 impl Totals {

@@ -173,6 +173,20 @@ pub fn pitch_roll(pitch: f64, roll: f64) -> UnitQuaternion<f64> {
         * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
 }
 
+/// The distance from a point inside a convex polygon (counter-clockwise) to
+/// its boundary (m); negative outside.
+pub fn wall_distance(polygon: &[Vector2<f64>], p: Vector2<f64>) -> f64 {
+    let n = polygon.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            let e = b - a;
+            let outward = Vector2::new(e.y, -e.x) / e.norm().max(1e-300);
+            (a - p).dot(&outward)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The thesis's pan (4.3): its size, and the polygon a round pan is drawn and simulated as.
 pub struct ThesisPan {
     /// Across (m): 32.5 cm.

@@ -6,7 +6,7 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use super::pan::{self, Pan, PanError};
-use super::params::{ParamError, Params};
+use super::params::{Model, ParamError, Params};
 
 /// The pan's shape in a scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,6 +65,8 @@ pub struct Scene {
     pub texture_sliding: bool,
     /// The model parameters.
     pub params: Params,
+    /// The model inside the pan: `"granular"` (default) or `"thesis"`.
+    pub model: Model,
 }
 
 impl Default for Scene {
@@ -78,6 +80,7 @@ impl Default for Scene {
             regions: Regions::default(),
             texture_sliding: true,
             params: Params::default(),
+            model: Model::default(),
         }
     }
 }

@@ -6,12 +6,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::counters::{Counters, Stage, StageTimes};
-use super::heightfield::Heightfield;
+use super::granular::Granular;
+use super::heightfield::{Heightfield, InnerStep};
 use super::hypersurface::{Ellipsoid, Prism};
 use super::outputs::{ConversionCounts, Snapshot, StepInfo, Totals};
 use super::pan::{self, Pan, PanPose};
 use super::particles::{Particle, Particles};
 use super::probability_field::ProbabilityField;
+use super::rim::Spill;
 use super::scene::{Scene, SceneError};
 use super::{conversion, hypersurface, probability_field};
 
@@ -47,6 +49,8 @@ pub struct Simulator {
     /// The upper group's motion, while the field holds rice.
     pub upper: Option<UpperMotion>,
     spilled: f64,
+    overflow: f64,
+    granular: Option<Granular>,
     rng: ChaCha8Rng,
     seed: u64,
     steps: u64,
@@ -65,7 +69,8 @@ impl Simulator {
         inner.fill_flat(scene.rice_volume);
         let field = scene.regions.upper.then(|| ProbabilityField::new(&pan, &inner, scene.field_layers));
         let particles = (scene.regions.upper && scene.regions.outer).then(Particles::default);
-        Ok(Self {
+        let granular = Granular::for_model(scene.model, &pan, &inner, &scene.params);
+        let mut sim = Self {
             scene,
             pan,
             inner,
@@ -73,6 +78,8 @@ impl Simulator {
             particles,
             upper: None,
             spilled: 0.0,
+            overflow: 0.0,
+            granular,
             rng: ChaCha8Rng::seed_from_u64(seed),
             seed,
             steps: 0,
@@ -81,7 +88,9 @@ impl Simulator {
             counts: ConversionCounts::default(),
             counters: Counters::default(),
             rejected_poses: 0,
-        })
+        };
+        sim.overflow_at_start();
+        Ok(sim)
     }
 
     /// The scene.
@@ -138,6 +147,7 @@ impl Simulator {
             upper: self.field.as_ref().map_or(0.0, |f| f.e_up / self.scene.params.delta),
             outer: self.particles.as_ref().map_or(0.0, Particles::volume) + 0.0, // never -0.0
             spilled: self.spilled,
+            overflow: self.overflow,
         }
     }
 
@@ -193,7 +203,10 @@ impl Simulator {
         let thrown = self.throw_up_if_leaving(force, dt);
         self.counters.lap(Stage::Conversions);
         if !thrown && self.inner.volume > 0.0 {
-            info.inner = self.inner.step(force.xy(), tilt_rate, dt, &self.scene.params);
+            info.inner = match self.granular {
+                Some(_) => self.step_granular(force, tilt_rate, &pose),
+                None => self.inner.step(force.xy(), tilt_rate, dt, &self.scene.params),
+            };
         }
         self.counters.lap(Stage::Inner);
         self.move_upper(&counter_rotation, force, dt);
@@ -372,8 +385,12 @@ impl Simulator {
         let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return };
         let r = pose.rotation;
         let to_pan = |x: Vector3<f64>| r.inverse_transform_vector(&(x - pose.position));
-        let (entering, flying): (Vec<Particle>, Vec<Particle>) =
-            ps.list.drain(..).partition(|q| field.in_interior(to_pan(q.position)));
+        // granular: rice beside the pan (spilled over its rim) is caught only over the bottom
+        let caught = |q: &Particle| {
+            let at = to_pan(q.position);
+            field.in_interior(at) && (self.granular.is_none() || self.pan.contains(at.xy()))
+        };
+        let (entering, flying): (Vec<Particle>, Vec<Particle>) = ps.list.drain(..).partition(caught);
         ps.list = flying;
         if entering.is_empty() {
             return;
@@ -448,6 +465,47 @@ impl Simulator {
             totals: self.totals(),
             ellipsoid: self.upper.as_ref().map(|u| u.ellipsoid),
             prisms: self.upper.as_ref().map_or_else(Vec::new, |u| u.prisms.clone()),
+        }
+    }
+}
+
+/// The granular model's steps (see [`granular`]).
+impl Simulator {
+    /// The rice a scene puts in beyond what the pan holds (no column above
+    /// the wall) leaves before the first step, counted as spilled and as
+    /// [`Totals::overflow`].
+    fn overflow_at_start(&mut self) {
+        let Some(g) = self.granular.as_ref() else { return };
+        let spilled: f64 = g.spill(&mut self.inner, None).iter().map(|s| s.volume).sum();
+        self.spilled += spilled;
+        self.overflow += spilled;
+    }
+
+    /// One granular step inside the pan: the lattice model in metres, the
+    /// angle of repose, then the rice over the rim leaves as particles.
+    fn step_granular(&mut self, force: Vector3<f64>, tilt_rate: f64, pose: &PanPose) -> InnerStep {
+        let Some(g) = self.granular.as_mut() else { return InnerStep::default() };
+        let (info, spills) = g.step(&mut self.inner, force, tilt_rate, self.scene.dt, &self.scene.params);
+        self.release(&spills, pose);
+        info
+    }
+
+    /// Spilled rice becomes outer particles just outside the rim, moving
+    /// with the pan plus the spill speed outward; without an outer region it
+    /// counts as spilled at once.
+    fn release(&mut self, spills: &[Spill], pose: &PanPose) {
+        let p = &self.scene.params;
+        let Some(ps) = self.particles.as_mut() else {
+            self.spilled += spills.iter().map(|s| s.volume).sum::<f64>();
+            return;
+        };
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        for s in spills {
+            // the clump's centre one radius beyond the wall and above the rim
+            let at = s.at + s.outward * p.particle_radius + Vector3::new(0.0, 0.0, p.particle_radius);
+            let velocity = r * (s.outward * p.spill_speed) + pose.velocity;
+            let q: Particle = conversion::to_world(at, velocity, s.volume, p.particle_radius, (&r, pose.position));
+            ps.list.push(q);
         }
     }
 }

@@ -24,8 +24,15 @@ pub struct Replayed {
 
 /// Replays `rec` with `n²` heightfield cells and `dt`, timed.
 pub fn replay(rec: &Recording, n: usize, dt: f64) -> Result<Replayed> {
-    let scene = Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() };
-    let total = scene.rice_volume;
+    replay_scene(
+        rec,
+        Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() },
+    )
+}
+
+/// Replays `rec` in `scene` (the default fusion), timed, sampling the CoM at 120 Hz.
+pub fn replay_scene(rec: &Recording, scene: Scene) -> Result<Replayed> {
+    let (total, dt) = (scene.rice_volume, scene.dt);
     let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
     pipeline.set_profiling();
     let (samples, _) = recording::decode_samples(rec);

@@ -11,6 +11,7 @@
 
 mod flight;
 mod fusion;
+pub mod grid;
 mod harness;
 pub mod output;
 mod peer;
@@ -22,7 +23,7 @@ mod work_precision;
 pub use flight::Ballistic;
 pub use fusion::{FusionRun, ScriptFusionRun, fusion_runs, read_truth, score_recording, script_fusion_runs};
 pub use peer::{PeerRun, read_peer};
-pub use plan::{GRIDS, Machine, Plan, STEPS_HZ, THESIS_FPS, root};
+pub use plan::{GRIDS, GridPlan, Machine, Plan, STEPS_HZ, THESIS_FPS, root};
 pub use run::{Report, command, run};
 pub use upper_cost::{UpperCost, bench_toss, upper_cost};
 pub use work_precision::{DtSlope, GridRun, StageMedians, dt_slopes, grid_runs};

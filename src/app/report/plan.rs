@@ -24,6 +24,8 @@ pub struct Plan {
     pub filters: Vec<Filter>,
     /// Steps timed for table 4.2.
     pub upper_steps: usize,
+    /// The grid-convergence table.
+    pub grid: GridPlan,
 }
 
 impl Plan {
@@ -35,6 +37,7 @@ impl Plan {
                 settings: vec![(21, 240.0), (39, 240.0)],
                 filters: vec![Filter::ClippedVqf],
                 upper_steps: 200,
+                grid: GridPlan::new(true),
             }
         } else {
             let settings = GRIDS.iter().flat_map(|&g| STEPS_HZ.iter().map(move |&h| (g, h))).collect();
@@ -43,13 +46,14 @@ impl Plan {
                 settings,
                 filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
+                grid: GridPlan::new(false),
             }
         }
     }
 
     /// Work units, for the progress bar.
     pub fn units(&self) -> u64 {
-        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64
+        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64 + self.grid.units()
     }
 }
 
@@ -81,5 +85,37 @@ impl Machine {
             .filter(|s| !s.is_empty())
             .unwrap_or_else(|| std::env::consts::ARCH.to_string());
         Self { cpu, cores: std::thread::available_parallelism().map_or(1, usize::from) }
+    }
+}
+
+/// What the grid-convergence table runs.
+#[derive(Debug, Clone)]
+pub struct GridPlan {
+    /// Recordings (bundled).
+    pub recordings: Vec<&'static str>,
+    /// Grids compared (cells per side).
+    pub grids: Vec<usize>,
+    /// The reference grid.
+    pub reference: usize,
+}
+
+impl GridPlan {
+    /// The full plan (every bundled recording, 21² to 81² against 161²), or
+    /// the reduced one for `--quick` (one recording, 11²/21² against 41²).
+    pub fn new(quick: bool) -> Self {
+        if quick {
+            Self { recordings: vec!["slide"], grids: vec![11, 21], reference: 41 }
+        } else {
+            Self {
+                recordings: vec!["slide", "tosses", "throw-out", "flip", "shake", "spin"],
+                grids: vec![21, 41, 81],
+                reference: 161,
+            }
+        }
+    }
+
+    /// Work units, for the progress bar.
+    pub fn units(&self) -> u64 {
+        (self.recordings.len() * 2 * (self.grids.len() + 1)) as u64
     }
 }

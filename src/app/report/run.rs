@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use super::flight::Ballistic;
 use super::fusion::{FusionRun, ScriptFusionRun, fusion_runs, script_fusion_runs};
+use super::grid::{GridTable, grid_table};
 use super::peer::{PeerRun, read_peer};
 use super::plan::{Machine, Plan};
 use super::upper_cost::{UpperCost, upper_cost};
@@ -34,6 +35,8 @@ pub struct Report {
     pub ballistic: Vec<Ballistic>,
     /// Slope of log(CoM error) over log(dt) per recording and grid (the convergence order).
     pub dt_slopes: Vec<DtSlope>,
+    /// Grid convergence of both models against a fine reference grid.
+    pub grid_convergence: GridTable,
 }
 
 /// Runs the whole plan, reporting progress.
@@ -54,6 +57,8 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     let upper = vec![upper_cost(2, plan.upper_steps)?, upper_cost(4, plan.upper_steps)?];
     progress("");
     let slopes = dt_slopes(&grid);
+    progress("grid convergence");
+    let grid_convergence = grid_table(&plan.grid, &mut || progress(""))?;
     Ok(Report {
         machine: Machine::here(),
         quick,
@@ -64,6 +69,7 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
         upper_cost: upper,
         ballistic,
         dt_slopes: slopes,
+        grid_convergence,
     })
 }
 

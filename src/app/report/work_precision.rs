@@ -10,7 +10,7 @@ use super::harness::{heightfield_l1, replay, rmse};
 use super::plan::{GRIDS, Plan, root};
 use crate::recording;
 use crate::sim::Scene;
-use crate::stats::percentile;
+use crate::stats::{log_slope, percentile};
 
 /// Median step time per stage (µs).
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -140,17 +140,11 @@ pub fn dt_slopes(runs: &[GridRun]) -> Vec<DtSlope> {
     for (name, g) in names.iter().flat_map(|n| GRIDS.iter().map(move |g| (*n, *g))) {
         let pts: Vec<(f64, f64)> = runs
             .iter()
-            .filter(|r| r.recording == name && r.heightfield_cells == g * g && !r.reference && r.com_rmse_m > 0.0)
-            .map(|r| (r.dt_s.ln(), r.com_rmse_m.ln()))
+            .filter(|r| r.recording == name && r.heightfield_cells == g * g && !r.reference)
+            .map(|r| (r.dt_s, r.com_rmse_m))
             .collect();
-        if pts.len() >= 2 {
-            let n = pts.len() as f64;
-            let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
-            let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-            let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-            if sxx > 0.0 {
-                out.push(DtSlope { recording: name.to_string(), grid: g, slope: sxy / sxx });
-            }
+        if let Some(slope) = log_slope(&pts) {
+            out.push(DtSlope { recording: name.to_string(), grid: g, slope });
         }
     }
     out

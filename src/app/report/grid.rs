@@ -1,0 +1,156 @@
+//! The grid-convergence table: for each recording and each model, the rice's
+//! centre-of-mass trajectory and final heightfield on coarser grids against a
+//! fine reference grid, and the observed order of convergence in the cell
+//! size.
+
+use std::fmt::Write as _;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use super::harness::{heightfield_l1, replay_scene, rmse};
+use super::plan::{GridPlan, root};
+use crate::recording;
+use crate::sim::Scene;
+use crate::sim::params::Model;
+use crate::stats::log_slope;
+
+/// One grid of one recording under one model.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridPoint {
+    /// The recording.
+    pub recording: String,
+    /// `"granular"` or `"thesis"`.
+    pub model: Model,
+    /// Heightfield cells per side (the field has `n + 2` per side and layers).
+    pub n: usize,
+    /// Cell size (m).
+    pub cell_m: f64,
+    /// RMSE of the centre-of-mass trajectory against the reference (m).
+    pub com_rmse_m: f64,
+    /// L1 difference of the final heightfield against the reference, over the total volume.
+    pub heightfield_l1: f64,
+    /// Height of the centre of mass at the end (m, world).
+    pub end_com_z_m: f64,
+    /// Spilled at the end (m³).
+    pub spilled_m3: f64,
+    /// This is the reference grid.
+    pub reference: bool,
+}
+
+/// The observed order: slope of log(CoM RMSE) over log(cell size).
+#[derive(Debug, Clone, Serialize)]
+pub struct GridOrder {
+    /// The recording.
+    pub recording: String,
+    /// The model.
+    pub model: Model,
+    /// The slope (1: first order); `None` with fewer than two grids with an error.
+    pub order: Option<f64>,
+}
+
+/// The whole table.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct GridTable {
+    /// Every grid, the reference included.
+    pub points: Vec<GridPoint>,
+    /// The orders per recording and model.
+    pub orders: Vec<GridOrder>,
+}
+
+/// Runs the plan for both models.
+pub fn grid_table(plan: &GridPlan, tick: &mut dyn FnMut()) -> Result<GridTable> {
+    let mut table = GridTable::default();
+    let total = Scene::default().rice_volume;
+    for name in &plan.recordings {
+        let rec = recording::read(&root().join("recordings").join(format!("{name}.jsonl")))?;
+        let run = |n: usize, model: Model| {
+            replay_scene(
+                &rec,
+                Scene { heightfield_cells: n, field_layers: n + 2, texture_sliding: false, model, ..Scene::default() },
+            )
+        };
+        for model in [Model::Granular, Model::Thesis] {
+            let reference = run(plan.reference, model)?;
+            tick();
+            let mut errors = Vec::new();
+            for &n in plan.grids.iter().chain(std::iter::once(&plan.reference)) {
+                let is_ref = n == plan.reference;
+                let own;
+                let r = if is_ref {
+                    &reference
+                } else {
+                    own = run(n, model)?;
+                    tick();
+                    &own
+                };
+                let point = GridPoint {
+                    recording: name.to_string(),
+                    model,
+                    n,
+                    cell_m: r.grid.1,
+                    com_rmse_m: rmse(&r.com, &reference.com),
+                    heightfield_l1: heightfield_l1(r, &reference, total),
+                    end_com_z_m: r.com.last().map_or(0.0, |c| c.z),
+                    spilled_m3: r.spilled,
+                    reference: is_ref,
+                };
+                if !is_ref {
+                    errors.push((point.cell_m, point.com_rmse_m));
+                }
+                table.points.push(point);
+            }
+            table.orders.push(GridOrder { recording: name.to_string(), model, order: log_slope(&errors) });
+        }
+    }
+    Ok(table)
+}
+
+/// The table as a Markdown section.
+pub fn markdown(t: &GridTable) -> String {
+    let mut s = String::new();
+    if t.points.is_empty() {
+        return s;
+    }
+    let reference = t.points.iter().find(|p| p.reference).map_or(0, |p| p.n);
+    let _ = writeln!(s, "## Grid convergence (heightfield n², field (n+2)³, dt 1/240 s)\n");
+    let _ = writeln!(
+        s,
+        "Against the {reference}² reference of the same recording and model: RMSE of the rice's centre-of-mass trajectory (sampled at 120 Hz) and the L1 difference of the final heightfield over the total volume. `granular` is the default model; `thesis` the lattice model as printed.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| recording | model | n | cell (cm) | CoM RMSE (cm) | heightfield L1 | CoM height at the end (cm) | spilled (cm³) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    for p in &t.points {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.1} |",
+            p.recording,
+            model_name(p.model),
+            p.n,
+            p.cell_m * 100.0,
+            if p.reference { "reference".into() } else { format!("{:.3}", p.com_rmse_m * 100.0) },
+            if p.reference { "-".into() } else { format!("{:.3}", p.heightfield_l1) },
+            p.end_com_z_m * 100.0,
+            p.spilled_m3 * 1e6,
+        );
+    }
+    let orders: Vec<String> = t
+        .orders
+        .iter()
+        .map(|o| {
+            format!("{} {}: {}", o.recording, model_name(o.model), o.order.map_or("-".into(), |v| format!("{v:.2}")))
+        })
+        .collect();
+    let _ = writeln!(s, "\nObserved order (slope of log CoM RMSE over log cell size): {}\n", orders.join(", "));
+    s
+}
+
+fn model_name(m: Model) -> &'static str {
+    match m {
+        Model::Granular => "granular",
+        Model::Thesis => "thesis",
+    }
+}

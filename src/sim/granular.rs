@@ -1,0 +1,133 @@
+//! The granular model's step inside the pan ([`Model::Granular`]): the
+//! lattice model (2.2–2.13) with its thresholds in metres, then the angle of
+//! repose ([`repose`](super::repose)), then the rice above the rim leaves it
+//! ([`rim`](super::rim)) as outer particles (3.4).
+
+use nalgebra::Vector3;
+
+use super::heightfield::{Heightfield, InnerStep};
+use super::pan::Pan;
+use super::params::{Model, Params};
+use super::repose::{Repose, SlopeLimits};
+use super::rim::{Rim, Spill};
+
+/// What the granular rules precompute for one grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Granular {
+    repose: Repose,
+    rim: Rim,
+    band: Vec<(usize, f64)>,
+    /// The force and heights the last pass left: a step that changes
+    /// neither (a pan held still, rice at rest) needs no new pass.
+    settled: Option<(Vector3<f64>, Vec<f64>)>,
+    /// The force the surface responds to, `F` low-passed over
+    /// [`Params::response_time`] (`None` before the first step).
+    felt: Option<Vector3<f64>>,
+}
+
+impl Granular {
+    /// One step inside the pan: the lattice model in metres driven by the
+    /// force less the surface's own pressure gradient, then the angle of
+    /// repose and the rim; returns what the lattice step did and the rice
+    /// that left over the rim.
+    pub fn step(
+        &mut self,
+        inner: &mut Heightfield,
+        force: Vector3<f64>,
+        tilt_rate: f64,
+        dt: f64,
+        p: &Params,
+    ) -> (InnerStep, Vec<Spill>) {
+        let f_b = driving_force(self.repose.mean_gradient(&inner.heights), force);
+        let info = inner.step_granular(f_b, tilt_rate, dt, p, &self.band);
+        let spills = self.pass(inner, force, dt, p);
+        (info, spills)
+    }
+
+    /// The rules for `model` on this pan and grid (`None` for the thesis's model).
+    pub fn for_model(model: Model, pan: &Pan, hf: &Heightfield, params: &Params) -> Option<Self> {
+        (model == Model::Granular).then(|| Self {
+            repose: Repose::new(hf),
+            rim: Rim::new(pan, hf),
+            band: hf.wall_band(pan, params.wall_band),
+            settled: None,
+            felt: None,
+        })
+    }
+
+    /// The sweeps the repose rule may take per step: enough for an avalanche
+    /// to cross the pan a few times, so a settled state is reached on any grid.
+    fn max_sweeps(hf: &Heightfield) -> usize {
+        4 * hf.n + 16
+    }
+
+    /// Settles the heightfield to the repose angle under `force`.
+    pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params) -> usize {
+        let Some(limits) = SlopeLimits::new(force, params.repose_deg.to_radians(), hf.l) else { return 0 };
+        let max = Self::max_sweeps(hf);
+        let (sweeps, moved) = self.repose.settle(&mut hf.heights, &limits, params.settle_tolerance, max);
+        if moved {
+            hf.restore_volume();
+        }
+        sweeps
+    }
+
+    /// The rice above the rim's caps, taken out of the heightfield.
+    pub fn spill(&self, hf: &mut Heightfield, force: Option<Vector3<f64>>) -> Vec<Spill> {
+        self.rim.spill(hf, force)
+    }
+
+    /// The force the surface responds to: `F` through a first-order low-pass
+    /// of time constant `tau`, exact over any `dt` (`k = 1 − e^{−dt/τ}`), so
+    /// a vibration far faster than the rice can flow does not tip it over
+    /// the rim while a held tilt is felt in full within a few `τ`.
+    fn feel(&mut self, force: Vector3<f64>, dt: f64, tau: f64) -> Vector3<f64> {
+        let k = if tau > 0.0 { 1.0 - (-dt / tau).exp() } else { 1.0 };
+        let felt = match self.felt {
+            Some(f) => f + (force - f) * k,
+            None => force,
+        };
+        self.felt = Some(felt);
+        felt
+    }
+
+    /// Settles and spills under `force`, unless the last pass ended in
+    /// exactly this state (same force, same heights): its result then holds.
+    pub fn pass(&mut self, hf: &mut Heightfield, force: Vector3<f64>, dt: f64, params: &Params) -> Vec<Spill> {
+        let force = self.feel(force, dt, params.response_time);
+        if self.settled.as_ref().is_some_and(|(f, h)| *f == force && *h == hf.heights) {
+            return Vec::new();
+        }
+        let mut sweeps = self.settle(hf, force, params);
+        let spills = self.spill(hf, Some(force));
+        if !spills.is_empty() {
+            // the cells cut down at the rim leave steeper slopes behind them:
+            // the rice runs after what left (and leaves next step)
+            sweeps = self.settle(hf, force, params);
+        }
+        if sweeps >= Self::max_sweeps(hf) || !spills.is_empty() {
+            // not at rest yet: the next step carries on
+            self.settled = None;
+            return spills;
+        }
+        match self.settled.as_mut() {
+            Some((f, h)) => {
+                *f = force;
+                h.clone_from(&hf.heights);
+            }
+            None => self.settled = Some((force, hf.heights.clone())),
+        }
+        spills
+    }
+}
+
+/// The in-plane force that moves the rice along the bottom (2.9's `F_b`)
+/// less what the slope of its own surface (mean `gradient`) already holds: a granular layer
+/// pressed down by `−F_z` whose surface rises by `∇f` pushes back with
+/// `−F_z ∇f` (its weight's pressure gradient), so the rice stops sliding
+/// once its surface lies level against the force (within friction `μ`)
+/// instead of climbing the low wall. With the force away from the bottom
+/// the thesis's `F_b` is used unchanged.
+pub fn driving_force(gradient: nalgebra::Vector2<f64>, force: Vector3<f64>) -> nalgebra::Vector2<f64> {
+    if force.z >= 0.0 { force.xy() } else { force.xy() + gradient * force.z }
+}
