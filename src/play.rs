@@ -145,7 +145,8 @@ fn input_loop<T: Transport>(
             break None;
         }
         let mut warnings = Vec::new();
-        let event = link::poll(&mut remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
+        let event =
+            link::poll(&mut remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
         let read_at = Instant::now();
         for m in warnings {
             let _ = tx.send(Input::Warning(m));

@@ -143,7 +143,12 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
             break Ok(());
         }
         let reconnect = Duration::from_secs_f64(opts.reconnect_timeout);
-        match crate::link::poll(&mut open.remote, Duration::from_millis(20), reconnect, &mut crate::link::warn_on_stderr) {
+        match crate::link::poll(
+            &mut open.remote,
+            Duration::from_millis(20),
+            reconnect,
+            &mut crate::link::warn_on_stderr,
+        ) {
             Polled::Sample(_) => reports += 1,
             Polled::Nothing => {}
             Polled::Reconnected { gap } => out.mark_gap(gap),

@@ -2,7 +2,7 @@
 //! with the Wii Remote Plus says so in its header and decodes with gyro; a
 //! recording with an empty or short report still decodes and replays.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn temp(name: &str) -> PathBuf {
@@ -15,13 +15,13 @@ fn chahan(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_chahan")).args(args).output().unwrap()
 }
 
-fn header(path: &PathBuf) -> serde_json::Value {
+fn header(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap();
     serde_json::from_str(text.lines().next().unwrap()).unwrap()
 }
 
 /// The decoded samples of a recording (`chahan decode`), and its stderr.
-fn decode(path: &PathBuf) -> (Vec<serde_json::Value>, String) {
+fn decode(path: &Path) -> (Vec<serde_json::Value>, String) {
     let o = chahan(&["decode", path.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let lines = String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
@@ -34,7 +34,17 @@ fn each_model_records_its_product_id_and_decodes_with_gyro() {
         [("rvl-cnt-01", 0x0306, "Nintendo RVL-CNT-01"), ("rvl-cnt-01-tr", 0x0330, "Nintendo RVL-CNT-01-TR")]
     {
         let out = temp(&format!("{model}.jsonl"));
-        let o = chahan(&["record", out.to_str().unwrap(), "--emulate", "--remote-model", model, "--script", "slide", "--seconds", "3"]);
+        let o = chahan(&[
+            "record",
+            out.to_str().unwrap(),
+            "--emulate",
+            "--remote-model",
+            model,
+            "--script",
+            "slide",
+            "--seconds",
+            "3",
+        ]);
         assert!(o.status.success(), "{model}: {}", String::from_utf8_lossy(&o.stderr));
         let h = header(&out);
         assert_eq!(h["device"]["product_id"], product, "{model}");

@@ -137,7 +137,11 @@ mod tests {
             paused: true,
             ..Status::default()
         };
+        let warned = Status { warning: Some("the Wii Remote's battery is low (10 %)".into()), ..status.clone() };
+        let l = lines(&warned, &FrameStats::default(), Layers::default(), false);
+        assert!(l.iter().any(|l| l == "warning: the Wii Remote's battery is low (10 %)"), "{l:?}");
         let l = lines(&status, &FrameStats::default(), Layers::default(), false);
+        assert!(!l.iter().any(|l| l.starts_with("warning")));
         assert!(l[0].contains("t 1.50 s / 10.00 s") && l[0].contains("×0.5") && l[0].contains("PAUSED"), "{l:?}");
         let (w, h, px) = rasterise(&l, 640).unwrap();
         assert_eq!(px.len() as u32, w * h);

@@ -807,9 +807,10 @@ impl<T: Transport> Wiimote<T> {
     fn probe(&mut self, address: u32) -> Result<Probe> {
         match self.read_memory(AddressSpace::Register, address, 6, OnNack::Fail) {
             Ok(b) => Ok(Probe::Found(b)),
-            Err(Error::Remote { code: RemoteError::Nack | RemoteError::BadAddress | RemoteError::InvalidSpace, .. }) => {
-                Ok(Probe::Nothing)
-            }
+            Err(Error::Remote {
+                code: RemoteError::Nack | RemoteError::BadAddress | RemoteError::InvalidSpace,
+                ..
+            }) => Ok(Probe::Nothing),
             Err(Error::Timeout { .. } | Error::Remote { .. }) => Ok(Probe::NoAnswer),
             Err(e) => Err(e),
         }

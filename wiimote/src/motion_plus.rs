@@ -256,7 +256,10 @@ mod tests {
             id([0x00, 0x00, 0xA4, 0x20, 0x07, 0x05]),
             Some(MotionPlusId { built_in: false, active: Some(MotionPlusMode::ClassicPassthrough) })
         );
-        assert_eq!(MotionPlusMode::from_active_id(&[0x01, 0x00, 0xA4, 0x20, 0x05, 0x05]), Some(MotionPlusMode::NunchukPassthrough));
+        assert_eq!(
+            MotionPlusMode::from_active_id(&[0x01, 0x00, 0xA4, 0x20, 0x05, 0x05]),
+            Some(MotionPlusMode::NunchukPassthrough)
+        );
         // Not a MotionPlus: a Nunchuk, a Classic Controller, a short read, an unknown mode.
         assert_eq!(id([0x00, 0x00, 0xA4, 0x20, 0x00, 0x00]), None);
         assert_eq!(id([0x00, 0x00, 0xA4, 0x20, 0x01, 0x01]), None);

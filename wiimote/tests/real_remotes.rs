@@ -37,7 +37,9 @@ fn report_lengths(descriptor: &[u8]) -> (HashMap<u8, usize>, HashMap<u8, usize>)
             3 => 4,
             n => usize::from(n),
         };
-        let value = descriptor.get(i + 1..i + 1 + size).map_or(0, |b| b.iter().rev().fold(0usize, |v, &x| v << 8 | usize::from(x)));
+        let value = descriptor
+            .get(i + 1..i + 1 + size)
+            .map_or(0, |b| b.iter().rev().fold(0usize, |v, &x| v << 8 | usize::from(x)));
         match prefix & 0xfc {
             0x84 => id = value as u8,
             0x94 => count = value,
@@ -91,7 +93,10 @@ fn samples(events: &[Event]) -> Vec<Sample> {
 }
 
 fn warnings(events: &[Event]) -> Vec<String> {
-    events.iter().filter_map(|e| if let Event::Warning { message, .. } = e { Some(message.clone()) } else { None }).collect()
+    events
+        .iter()
+        .filter_map(|e| if let Event::Warning { message, .. } = e { Some(message.clone()) } else { None })
+        .collect()
 }
 
 fn connect(config: EmulatorConfig) -> wiimote::Result<Wiimote<Emulator>> {
@@ -118,7 +123,8 @@ fn every_output_report_goes_out_at_its_descriptor_length_on_both_models() {
     let (_, lengths) = report_lengths(&fixture("rdesc.hex").concat());
     for model in MODELS {
         let config = EmulatorConfig { nunchuk: true, ..EmulatorConfig::for_model(model) };
-        let t = LengthCheck { inner: Emulator::new(config, motion::still()), lengths: lengths.clone(), written: vec![] };
+        let t =
+            LengthCheck { inner: Emulator::new(config, motion::still()), lengths: lengths.clone(), written: vec![] };
         let mut w = Wiimote::connect(t, Config::default()).unwrap();
         run_until(&mut w, 12.0).unwrap(); // rumble off, a battery read, re-set reporting
         w.set_rumble(true).unwrap();
@@ -215,7 +221,10 @@ fn both_models_end_streaming_gyro_with_each_fault() {
             run_until(&mut w, 7.0).unwrap();
             let t = w.now();
             let s = samples(&run_until(&mut w, t + 1.0).unwrap());
-            assert!(matches!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone)), "{model:?}, {name}");
+            assert!(
+                matches!(w.motion_plus(), MotionPlusState::Active(MotionPlusMode::Standalone)),
+                "{model:?}, {name}"
+            );
             assert!(s.len() > 60 && s.iter().all(|s| s.gyro.is_some()), "{model:?}, {name}: {} samples", s.len());
         }
     }
@@ -225,7 +234,8 @@ fn both_models_end_streaming_gyro_with_each_fault() {
 fn an_unanswered_or_busy_identifier_read_never_knocks_out_an_active_motion_plus() {
     for model in MODELS {
         for faults in [Faults { silent_reads: 8, ..Faults::default() }, Faults { busy_reads: 8, ..Faults::default() }] {
-            let config = EmulatorConfig { motion_plus_active_at_start: true, faults, ..EmulatorConfig::for_model(model) };
+            let config =
+                EmulatorConfig { motion_plus_active_at_start: true, faults, ..EmulatorConfig::for_model(model) };
             let mut w = connect(config).unwrap();
             run_until(&mut w, 5.0).unwrap();
             assert_eq!(register_writes(&w.take_raw(), motion_plus::DEACTIVATE_ADDRESS), 0, "{model:?}");
@@ -294,8 +304,11 @@ fn the_battery_is_read_every_ten_seconds_and_a_low_one_is_warned_once() {
 #[test]
 fn the_leds_blink_during_a_slow_set_up_and_end_lit() {
     // Every read unanswered twice: the set-up takes seconds.
-    let mut w = connect(EmulatorConfig { faults: Faults { silent_reads: 6, ..Faults::default() }, ..EmulatorConfig::default() })
-        .unwrap();
+    let mut w = connect(EmulatorConfig {
+        faults: Faults { silent_reads: 6, ..Faults::default() },
+        ..EmulatorConfig::default()
+    })
+    .unwrap();
     let leds: Vec<u8> = w
         .take_raw()
         .iter()

@@ -55,11 +55,8 @@ mod tests {
     /// A fake sysfs tree: `class/hidraw/hidraw3/device` → the HID device,
     /// whose `driver` links to `bus/hid/drivers/NAME` (or is missing).
     fn fake_sysfs(driver: Option<&str>) -> std::path::PathBuf {
-        let root = std::env::temp_dir().join(format!(
-            "wiimote-sysfs-{}-{}",
-            std::process::id(),
-            driver.unwrap_or("none")
-        ));
+        let root =
+            std::env::temp_dir().join(format!("wiimote-sysfs-{}-{}", std::process::id(), driver.unwrap_or("none")));
         let _ = std::fs::remove_dir_all(&root);
         let hid = root.join("devices/virtual/bluetooth/hci0/hci0:11/0005:057E:0330.0007");
         std::fs::create_dir_all(hid.join("hidraw/hidraw3")).unwrap();
