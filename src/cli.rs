@@ -16,7 +16,7 @@ pub struct RemoteArgs {
     /// With --emulate: which remote (rvl-cnt-01: MotionPlus accessory; rvl-cnt-01-tr: Wii Remote Plus).
     #[arg(long, value_enum, default_value_t = crate::remote::RemoteModelArg::RvlCnt01, requires = "emulate")]
     pub remote_model: crate::remote::RemoteModelArg,
-    /// Seconds to wait for a remote that drops out to come back (0: end at once).
+    /// Seconds play and record wait for a remote that drops out to come back (0: end at once).
     #[arg(long, default_value_t = 30.0, value_parser = crate::remote::parse_seconds)]
     pub reconnect_timeout: f64,
 }

@@ -4,6 +4,7 @@
 //! and a remote that drops out is waited for (`--reconnect-timeout`) and set
 //! up again instead of ending the run.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use wiimote::{Error, Event, Sample, Transport, Wiimote};
@@ -24,12 +25,22 @@ pub enum Polled {
     Lost(String),
 }
 
-/// Polls once, passing warnings to `warn` and waiting up to `reconnect`
-/// for a remote that dropped out.
+/// How long to wait for a remote that dropped out, and the flag (Ctrl-C,
+/// a closed window) that ends the wait early.
+#[derive(Clone, Copy)]
+pub struct Reconnect<'a> {
+    /// The longest wait; zero: none.
+    pub timeout: Duration,
+    /// Set: stop waiting.
+    pub stop: &'a AtomicBool,
+}
+
+/// Polls once, passing warnings to `warn` and waiting for a remote that
+/// dropped out as `reconnect` says.
 pub fn poll<T: Transport>(
     remote: &mut Wiimote<T>,
     timeout: Duration,
-    reconnect: Duration,
+    reconnect: Reconnect<'_>,
     warn: &mut dyn FnMut(&str),
 ) -> Polled {
     match remote.poll(timeout) {
@@ -39,28 +50,35 @@ pub fn poll<T: Transport>(
             Polled::Nothing
         }
         Ok(_) => Polled::Nothing,
-        Err(Error::Disconnected) if !reconnect.is_zero() => wait_for_return(remote, reconnect, warn),
+        Err(Error::Disconnected) if !reconnect.timeout.is_zero() => wait_for_return(remote, reconnect, warn),
         Err(e) => Polled::Lost(e.to_string()),
     }
 }
 
-fn wait_for_return<T: Transport>(remote: &mut Wiimote<T>, reconnect: Duration, warn: &mut dyn FnMut(&str)) -> Polled {
-    warn(&format!(
-        "the Wii Remote dropped out; waiting up to {} s for it to come back (press a button on it)",
-        reconnect.as_secs_f64()
-    ));
+/// Waits in steps of a second (so that `stop` is seen) until the remote is
+/// back or the timeout has passed.
+fn wait_for_return<T: Transport>(
+    remote: &mut Wiimote<T>,
+    reconnect: Reconnect<'_>,
+    warn: &mut dyn FnMut(&str),
+) -> Polled {
+    let limit = reconnect.timeout.as_secs_f64();
+    warn(&format!("the Wii Remote dropped out; waiting up to {limit} s for it to come back (press a button on it)"));
     let lost = remote.now();
-    match remote.reconnect(reconnect) {
-        Ok(()) => {
-            let gap = remote.now() - lost;
-            warn(&format!("the Wii Remote is back after {gap:.1} s"));
-            Polled::Reconnected { gap }
+    loop {
+        let left = limit - (remote.now() - lost);
+        if left <= 0.0 || reconnect.stop.load(Ordering::Relaxed) {
+            return Polled::Lost(format!("the Wii Remote was disconnected and did not come back within {limit} s"));
         }
-        Err(Error::Disconnected) => Polled::Lost(format!(
-            "the Wii Remote was disconnected and did not come back within {} s",
-            reconnect.as_secs_f64()
-        )),
-        Err(e) => Polled::Lost(e.to_string()),
+        match remote.reconnect(Duration::from_secs_f64(left.min(1.0))) {
+            Ok(()) => {
+                let gap = remote.now() - lost;
+                warn(&format!("the Wii Remote is back after {gap:.1} s"));
+                return Polled::Reconnected { gap };
+            }
+            Err(Error::Disconnected) => {}
+            Err(e) => return Polled::Lost(e.to_string()),
+        }
     }
 }
 
@@ -94,10 +112,10 @@ mod tests {
 
     fn run(remote: &mut Wiimote<Emulator>, until: f64, reconnect: f64) -> (Vec<Polled>, Vec<String>) {
         let (mut got, mut warnings) = (Vec::new(), Vec::new());
+        let stop = AtomicBool::new(false);
+        let reconnect = Reconnect { timeout: Duration::from_secs_f64(reconnect), stop: &stop };
         while remote.now() < until {
-            let p = poll(remote, Duration::from_millis(20), Duration::from_secs_f64(reconnect), &mut |m| {
-                warnings.push(m.to_string())
-            });
+            let p = poll(remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
             let lost = matches!(p, Polled::Lost(_));
             got.push(p);
             if lost {
@@ -122,6 +140,18 @@ mod tests {
         assert!(gap.is_some_and(|g| (3.9..4.3).contains(&g)), "{gap:?}");
         assert!(got.iter().filter_map(|p| if let Polled::Sample(s) = p { Some(s) } else { None }).any(|s| s.t > 6.0));
         assert!(warnings.iter().any(|m| m.contains("dropped out")) && warnings.iter().any(|m| m.contains("is back")));
+    }
+
+    #[test]
+    fn the_stop_flag_ends_the_wait() {
+        let mut r = remote(Faults { disconnect_at: Some(1.0), reconnect_at: Some(20.0), ..Faults::default() });
+        let stop = AtomicBool::new(true);
+        let reconnect = Reconnect { timeout: Duration::from_secs(30), stop: &stop };
+        let mut last = Polled::Nothing;
+        while !matches!(last, Polled::Lost(_)) {
+            last = poll(&mut r, Duration::from_millis(20), reconnect, &mut |_| {});
+        }
+        assert!(r.now() < 2.0, "stopped at once, not after waiting: {}", r.now());
     }
 
     #[test]

@@ -17,7 +17,7 @@ use serde::Serialize;
 use wiimote::emulator::Pacing;
 use wiimote::{Sample, Transport, Wiimote};
 
-use crate::link::{self, Polled};
+use crate::link::{self, Polled, Reconnect};
 
 use crate::record::{self, RecordOptions, check_writable, header_for};
 use crate::recording::Writer;
@@ -146,7 +146,9 @@ fn input_loop<T: Transport>(
         }
         let mut warnings = Vec::new();
         let event =
-            link::poll(&mut remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
+            link::poll(&mut remote, Duration::from_millis(20), Reconnect { timeout: reconnect, stop }, &mut |m| {
+                warnings.push(m.to_string())
+            });
         let read_at = Instant::now();
         for m in warnings {
             let _ = tx.send(Input::Warning(m));

@@ -11,7 +11,7 @@ use wiimote::emulator::{EmulatorConfig, Pacing};
 use wiimote::transport::hid::DeviceDescription;
 use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
 
-use crate::link::Polled;
+use crate::link::{Polled, Reconnect};
 use crate::recording::{self, DeviceId, Header, Writer};
 use crate::remote::{self, OpenRemote};
 use crate::scripts;
@@ -142,7 +142,7 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
         if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
             break Ok(());
         }
-        let reconnect = Duration::from_secs_f64(opts.reconnect_timeout);
+        let reconnect = Reconnect { timeout: Duration::from_secs_f64(opts.reconnect_timeout), stop };
         match crate::link::poll(
             &mut open.remote,
             Duration::from_millis(20),
