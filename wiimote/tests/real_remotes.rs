@@ -208,6 +208,8 @@ fn faults() -> Vec<(&'static str, Faults)> {
         ("corrupt accel blocks", Faults { corrupt_accel_block: true, corrupt_accel_copy: true, ..d() }),
         ("corrupt MotionPlus block", Faults { corrupt_motion_plus_block: true, ..d() }),
         ("short 0x21 replies", Faults { short_read_replies: true, ..d() }),
+        ("silent identifier reads", Faults { silent_active_id_reads: 3, ..d() }),
+        ("busy identifier reads", Faults { busy_active_id_reads: 3, ..d() }),
     ]
 }
 
@@ -233,7 +235,14 @@ fn both_models_end_streaming_gyro_with_each_fault() {
 #[test]
 fn an_unanswered_or_busy_identifier_read_never_knocks_out_an_active_motion_plus() {
     for model in MODELS {
-        for faults in [Faults { silent_reads: 8, ..Faults::default() }, Faults { busy_reads: 8, ..Faults::default() }] {
+        for faults in [
+            // every read unanswered, or only the active identifier's (after
+            // the inactive one's was answered "nothing there")
+            Faults { silent_reads: 8, ..Faults::default() },
+            Faults { busy_reads: 8, ..Faults::default() },
+            Faults { silent_active_id_reads: 4, ..Faults::default() },
+            Faults { busy_active_id_reads: 4, ..Faults::default() },
+        ] {
             let config =
                 EmulatorConfig { motion_plus_active_at_start: true, faults, ..EmulatorConfig::for_model(model) };
             let mut w = connect(config).unwrap();

@@ -50,6 +50,11 @@ pub struct Faults {
     pub busy_writes: u32,
     /// The next N memory reads are answered busy (code 4).
     pub busy_reads: u32,
+    /// The next N reads of the active extension's identifier (0xA400FA)
+    /// get no answer at all.
+    pub silent_active_id_reads: u32,
+    /// The next N reads of it are answered busy (code 4).
+    pub busy_active_id_reads: u32,
     /// Memory-read replies (0x21) are cut after their data, as some
     /// third-party remotes send them, instead of padded to 22 bytes.
     pub short_read_replies: bool,
@@ -485,11 +490,19 @@ impl Emulator {
     }
 
     fn answer_read(&mut self, space: AddressSpace, address: u32, size: u16) {
+        let active_id = space == AddressSpace::Register && address == motion_plus::ACTIVE_ID_ADDRESS;
+        if active_id && self.faults.silent_active_id_reads > 0 {
+            self.faults.silent_active_id_reads -= 1;
+            return;
+        }
         if self.faults.silent_reads > 0 {
             self.faults.silent_reads -= 1;
             return;
         }
-        let forced = if self.faults.busy_reads > 0 {
+        let forced = if active_id && self.faults.busy_active_id_reads > 0 {
+            self.faults.busy_active_id_reads -= 1;
+            Some(RemoteError::Busy)
+        } else if self.faults.busy_reads > 0 {
             self.faults.busy_reads -= 1;
             Some(RemoteError::Busy)
         } else if self.faults.nack_reads > 0 {
