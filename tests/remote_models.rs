@@ -2,7 +2,7 @@
 //! with the Wii Remote Plus says so in its header and decodes with gyro; a
 //! recording with an empty or short report still decodes and replays.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn temp(name: &str) -> PathBuf {
@@ -15,13 +15,13 @@ fn chahan(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_chahan")).args(args).output().unwrap()
 }
 
-fn header(path: &PathBuf) -> serde_json::Value {
+fn header(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap();
     serde_json::from_str(text.lines().next().unwrap()).unwrap()
 }
 
 /// The decoded samples of a recording (`chahan decode`), and its stderr.
-fn decode(path: &std::path::Path) -> (Vec<serde_json::Value>, String) {
+fn decode(path: &Path) -> (Vec<serde_json::Value>, String) {
     let o = chahan(&["decode", path.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let lines = String::from_utf8(o.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();

@@ -12,7 +12,7 @@ use wiimote::transport::hid::DeviceDescription;
 use wiimote::{DeviceInfo, Direction, Transport, Wiimote};
 
 use crate::recording::{self, DeviceId, Header, Writer};
-use crate::remote::link::Polled;
+use crate::remote::link::{Polled, Reconnect};
 use crate::remote::scripts;
 use crate::remote::{self, OpenRemote};
 
@@ -166,7 +166,7 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
         if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
             break Ok(());
         }
-        let reconnect = Duration::from_secs_f64(opts.reconnect_timeout);
+        let reconnect = Reconnect { timeout: Duration::from_secs_f64(opts.reconnect_timeout), stop };
         match crate::remote::link::poll(
             &mut open.remote,
             Duration::from_millis(20),
