@@ -151,3 +151,151 @@ pub fn find(name: &str) -> Option<&'static Script> {
 pub fn names() -> String {
     SCRIPTS.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
 }
+
+/// A whole play session for scoring the fusion from its very first sample:
+/// 1 s at rest, then the remote rests on each of its six faces (1.6 s each),
+/// slow tilts with wrist yaw, three tosses, turning over and back, a 7 Hz
+/// shake that clips the accelerometer and a 1400 °/s wrist spin. The seed
+/// draws the unit's gyro offset from its calibration block's zero (up to
+/// ±5 °/s per axis), the sensor noise, the slow tilts' phases and the yaw
+/// each face is laid down with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusionSession {
+    /// The seed everything random comes from.
+    pub seed: u64,
+    /// The unit's true gyro offset (rad/s, remote frame).
+    pub gyro_bias: [f64; 3],
+    /// The yaw (rad) each face is laid down with.
+    face_yaw: [f64; 6],
+    /// Phases (rad) of the slow tilts' pitch, roll and yaw.
+    phases: [f64; 3],
+    /// Seconds of rest before the first motion: 1 s, or 0 for a session
+    /// that never rests (slow tilts with wrist yaw from start to end).
+    rest_s: f64,
+}
+
+/// The six faces up in turn, as (pitch, roll): +z, −z, +x, −x, +y, −y.
+const FACES: [(f64, f64); 6] = [
+    (0.0, 0.0),
+    (std::f64::consts::PI, 0.0),
+    (0.0, -std::f64::consts::FRAC_PI_2),
+    (0.0, std::f64::consts::FRAC_PI_2),
+    (std::f64::consts::FRAC_PI_2, 0.0),
+    (-std::f64::consts::FRAC_PI_2, 0.0),
+];
+/// Seconds to turn onto a face, then to rest on it.
+const FACE_TURN_S: f64 = 0.6;
+const FACE_REST_S: f64 = 1.6;
+
+impl FusionSession {
+    /// The session of this seed.
+    pub fn new(seed: u64) -> Self {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let max = 5f64.to_radians();
+        Self {
+            seed,
+            gyro_bias: [0; 3].map(|_| rng.random_range(-max..=max)),
+            face_yaw: [0; 6].map(|_| rng.random_range(-0.5..0.5)),
+            phases: [0; 3].map(|_| rng.random_range(0.0..std::f64::consts::TAU)),
+            rest_s: 1.0,
+        }
+    }
+
+    /// A session that is never still: 20 s of slow tilts with wrist yaw from
+    /// the first sample to the last (the bias must be learnt in motion).
+    pub fn restless(self) -> Self {
+        Self { rest_s: 0.0, ..self }
+    }
+
+    /// When each part starts (s): faces, slow tilts, tosses, turning over,
+    /// shake, spin, end.
+    fn marks(&self) -> [f64; 7] {
+        if self.rest_s == 0.0 {
+            return [0.0, 0.0, 20.0, 20.0, 20.0, 20.0, 20.0];
+        }
+        let tilts = self.rest_s + 6.0 * (FACE_TURN_S + FACE_REST_S) + 0.8;
+        [self.rest_s, tilts, tilts + 6.0, tilts + 9.0, tilts + 12.5, tilts + 15.5, tilts + 18.5]
+    }
+
+    /// Length (s).
+    pub fn seconds(&self) -> f64 {
+        self.marks()[6]
+    }
+
+    /// The emulated unit: the default one with this session's offset and noise seed.
+    pub fn emulator_config(&self) -> wiimote::emulator::EmulatorConfig {
+        wiimote::emulator::EmulatorConfig { seed: self.seed, gyro_bias: self.gyro_bias, ..Default::default() }
+    }
+
+    /// The motion source for the emulator.
+    pub fn motion(self) -> impl wiimote::emulator::MotionSource {
+        Trajectory::new(move |t| self.orientation_at(t), move |t| self.position_at(t))
+    }
+
+    fn face(&self, k: usize) -> UnitQuaternion<f64> {
+        let (p, r) = FACES[k];
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.face_yaw[k]) * pitch_roll(p, r)
+    }
+
+    /// Resting on the faces in turn, then back to level.
+    fn faces_at(&self, u: f64) -> UnitQuaternion<f64> {
+        let period = FACE_TURN_S + FACE_REST_S;
+        let k = ((u / period).floor() as usize).min(6);
+        let local = u - k as f64 * period;
+        let from = if k == 0 { UnitQuaternion::identity() } else { self.face(k - 1) };
+        let to = if k == 6 { UnitQuaternion::identity() } else { self.face(k) };
+        let turn = if k == 6 { 0.8 } else { FACE_TURN_S };
+        from.try_slerp(&to, ramp(local, 0.0, turn), 1e-9).unwrap_or(to)
+    }
+
+    /// The true orientation at `t` (remote → world).
+    pub fn orientation_at(&self, t: f64) -> UnitQuaternion<f64> {
+        let [faces, tilts, tosses, over, shake, spin, end] = self.marks();
+        if t < faces {
+            return UnitQuaternion::identity();
+        }
+        if t < tilts {
+            return self.faces_at(t - faces);
+        }
+        if t < tosses {
+            // slow tilts of up to 25° with up to 40° of wrist yaw, faded in and out
+            let [a, b, c] = self.phases;
+            let fade = if self.rest_s == 0.0 {
+                1.0
+            } else {
+                ramp(t, tilts, tilts + 1.0) * (1.0 - ramp(t, tosses - 1.0, tosses))
+            };
+            let w = std::f64::consts::TAU * (t - tilts);
+            let yaw = 40f64.to_radians() * fade * (0.25 * w + c).sin();
+            let tilt = pitch_roll(
+                25f64.to_radians() * fade * (0.3 * w + a).sin(),
+                20f64.to_radians() * fade * (0.2 * w + b).sin(),
+            );
+            return UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw) * tilt;
+        }
+        if t < shake {
+            return pitch_roll(
+                std::f64::consts::PI * (ramp(t, over, over + 0.8) - ramp(t, over + 2.0, over + 3.0)),
+                0.0,
+            );
+        }
+        if t < spin {
+            return UnitQuaternion::identity();
+        }
+        // 1400 °/s about the remote's z for 1.5 s, tilted 10°
+        let yaw = 1400f64.to_radians() * (t - spin - 0.5).clamp(0.0, 1.5);
+        let tilt = 10f64.to_radians() * (ramp(t, spin, spin + 0.5) - ramp(t, end - 1.0, end - 0.5));
+        pitch_roll(tilt, 0.0) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+    }
+
+    /// The true position at `t` (world, m, relative to rest).
+    pub fn position_at(&self, t: f64) -> Vector3<f64> {
+        let [_, _, tosses, _, shake, spin, _] = self.marks();
+        let lift = [0.5, 1.5, 2.5].iter().map(|&d| toss_height(t, tosses + d, 0.06, 0.25)).sum();
+        // 10 g sideways at 7 Hz: far beyond the ±3.4 g the accelerometer reads
+        let w = std::f64::consts::TAU * 7.0;
+        let amp = 10.0 * GRAVITY / (w * w) * (ramp(t, shake, shake + 0.2) - ramp(t, spin - 0.5, spin - 0.3));
+        Vector3::new(amp * (w * (t - shake)).sin(), 0.0, lift)
+    }
+}

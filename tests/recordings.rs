@@ -45,7 +45,7 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 257.6, 942.4, 1, 200),
+    ("throw-out", 239.3, 960.7, 1, 200),
     ("flip", 0.0, 1200.0, 1, 100),
     ("shake", 1200.0, 0.0, 0, 0),
     ("spin", 1200.0, 0.0, 0, 0),

@@ -12,6 +12,17 @@
 //! [`FusionParams::clip_recovery`] seconds after the last one (meanwhile
 //! the orientation follows the gyro alone); then the low-pass continues from
 //! what it held.
+//!
+//! **Until a bias is known** (neither seeded by a calibration nor learnt at
+//! a rest) VQF runs with a short `τ_acc` ([`FusionParams::vqf_unknown_tau_acc`])
+//! and a motion bias estimate wide and loose enough for the whole offset
+//! ([`FusionParams::vqf_unknown_bias`]): VQF's motion bias estimation
+//! (Laidig & Seel 2023, §3.3: the inclination correction's horizontal rate
+//! as a measurement of the bias in a Kalman filter) learns it while the
+//! remote moves. Once that estimate is certain to
+//! [`FusionParams::bias_known_sigma`], or a rest gives the bias, VQF
+//! continues with the long `τ_acc`; a rest also feeds the samples so far
+//! again with the bias it gave.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -28,6 +39,8 @@ struct VqfCore {
     /// More than [`VqfCore::HISTORY`] samples came before a rest: the history
     /// is dropped, and the filter takes the learnt bias as a step.
     overflowed: bool,
+    /// Fed a known bias, or its own estimate has converged: the long `τ_acc`.
+    converged: bool,
 }
 
 /// One sample as VQF takes it: the raw gyro (if integrated) and the
@@ -40,12 +53,50 @@ struct VqfInput {
 }
 
 impl VqfCore {
-    fn new(dt: f64, p: &FusionParams) -> Self {
-        let params = vqf_rs::Params { tau_acc: p.vqf_tau_acc, ..Default::default() };
+    /// VQF for the step `dt`; with `known`, fed a known bias, otherwise
+    /// set up to find the whole bias in motion.
+    fn new(dt: f64, p: &FusionParams, known: bool) -> Self {
+        let defaults = vqf_rs::Params::default();
+        let params = if known {
+            vqf_rs::Params { tau_acc: p.vqf_tau_acc, ..defaults }
+        } else {
+            let wide = p.vqf_unknown_bias.to_degrees();
+            vqf_rs::Params { tau_acc: p.vqf_unknown_tau_acc, bias_sigma_init: wide, bias_clip: wide, ..defaults }
+        };
         Self {
             filter: Box::new(vqf_rs::VQF::new(dt, None, None, Some(params))),
             history: Vec::new(),
             overflowed: false,
+            converged: known,
+        }
+    }
+
+    /// VQF's own bias estimate (on top of the bias it is fed).
+    fn own_bias(&self) -> Vector3<f64> {
+        Vector3::from(self.filter.bias_estimate().0)
+    }
+
+    /// The uncertainty of the bias estimate across the current vertical
+    /// (rad/s, root mean square over the two level directions): the part
+    /// of the bias that tilts the estimate. About the vertical the bias is
+    /// unobservable in motion and only turns the pan's yaw.
+    fn level_sigma(&self) -> f64 {
+        let (w, x, y, z) = {
+            let q = self.filter.quat_6d();
+            (q.0, q.1, q.2, q.3)
+        };
+        let up = Vector3::new(2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y));
+        let p = nalgebra::Matrix3::from_fn(|i, j| self.filter.state().bias_p.0[i][j]);
+        let level = (p.trace() - up.dot(&(p * up))).max(0.0) / 2.0;
+        // VQF keeps P in (0.01 °/s)²
+        (level.sqrt() / 100.0).to_radians()
+    }
+
+    /// Once the motion bias estimate is certain enough, the long `τ_acc`.
+    fn check_convergence(&mut self, p: &FusionParams) {
+        if !self.converged && self.level_sigma() < p.bias_known_sigma {
+            self.converged = true;
+            self.filter.set_tau_acc(p.vqf_tau_acc);
         }
     }
 
@@ -76,7 +127,7 @@ impl VqfCore {
     /// the filter starts as if it had been known from the start.
     fn replay(&mut self, dt: f64, bias: Vector3<f64>, p: &FusionParams) {
         let history = std::mem::take(&mut self.history);
-        *self = VqfCore::new(history[0].dt.max(dt), p);
+        *self = VqfCore::new(history[0].dt.max(dt), p, true);
         for h in &history {
             self.feed(h, bias);
         }
@@ -135,7 +186,7 @@ impl TiltFilter for ClippedVqf {
         };
         let core = match self.core.as_mut() {
             Some(core) => core,
-            None if dt > 0.0 => self.core.insert(VqfCore::new(dt, &self.params)),
+            None if dt > 0.0 => self.core.insert(VqfCore::new(dt, &self.params, input.bias_known)),
             None => return,
         };
         if !input.bias_known {
@@ -144,6 +195,7 @@ impl TiltFilter for ClippedVqf {
             core.replay(dt, input.bias, &self.params);
         }
         core.feed(&step, input.bias);
+        core.check_convergence(&self.params);
         let q = core.filter.quat_6d();
         let q = nalgebra::Quaternion::new(q.0, q.1, q.2, q.3);
         // VQF keeps its quaternion normalised: checked, not normalised again
@@ -158,5 +210,20 @@ impl TiltFilter for ClippedVqf {
 
     fn bias_learnt(&mut self) {
         self.fallback.filtered = None;
+        // without a history to feed again, VQF's own estimate (of the whole
+        // bias) gives way to the one learnt at rest
+        if let Some(core) = self.core.as_mut().filter(|c| c.history.is_empty()) {
+            core.filter.set_bias_estimate([0.0; 3], Some(0.03f64.to_radians()));
+            core.converged = true;
+            core.filter.set_tau_acc(self.params.vqf_tau_acc);
+        }
+    }
+
+    fn own_bias(&self) -> Option<Vector3<f64>> {
+        self.core.as_ref().map(VqfCore::own_bias)
+    }
+
+    fn bias_converged(&self) -> bool {
+        self.core.as_ref().is_some_and(|c| c.converged)
     }
 }

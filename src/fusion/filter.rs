@@ -46,6 +46,17 @@ pub trait TiltFilter: Debug + Send {
     /// The bias became known for the first time: what the unknown bias
     /// turned before now may be undone.
     fn bias_learnt(&mut self) {}
+
+    /// The bias the filter estimates itself on top of the one it is fed
+    /// (rad/s); `None` for filters that estimate none.
+    fn own_bias(&self) -> Option<Vector3<f64>> {
+        None
+    }
+
+    /// The filter's own bias estimate is certain enough to count as known.
+    fn bias_converged(&self) -> bool {
+        false
+    }
 }
 
 impl Filter {

@@ -63,15 +63,22 @@ impl Fusion {
         }
     }
 
-    /// The gyro bias estimate (rad/s, remote frame).
+    /// The gyro bias estimate (rad/s, remote frame): the one seeded or
+    /// learnt at rest plus what the filter estimated itself in motion.
     pub fn bias(&self) -> Vector3<f64> {
-        self.bias.bias()
+        self.bias.bias() + self.filter.own_bias().unwrap_or_default()
     }
 
-    /// A gyro bias is known (seeded from a calibration, or learnt at rest):
-    /// until then the player is asked to hold the remote still.
+    /// A gyro bias is known: seeded from a calibration, learnt at a rest, or
+    /// estimated in motion to within [`FusionParams::bias_known_sigma`].
+    /// Until then the player is asked to put the remote down.
     pub fn bias_known(&self) -> bool {
-        self.bias.known()
+        self.bias.known() || self.filter.bias_converged()
+    }
+
+    /// The remote was still over the last [`FusionParams::rest_time`].
+    pub fn still(&self) -> bool {
+        self.bias.still()
     }
 
     /// Samples rejected for not being finite.

@@ -73,15 +73,23 @@ pub struct FusionParams {
     /// (the rest of the motion that clipped is not gravity either). 1.5 s:
     /// measured best (0.2 s: 2.57° mean, 1 s: 0.87°, 1.5 s: 0.82°, 2.5 s: 0.84°).
     pub clip_recovery: f64,
-    /// Rest: gyro within this of its 0.5 s mean (rad/s). 2 °/s.
+    /// Stillness: the gyro's spread over `rest_time` (root of the summed
+    /// per-axis variances) under this (rad/s). 1 °/s: a remote lying on a
+    /// table shows about 0.4 °/s, a hand holding it several.
     pub rest_gyro: f64,
-    /// Rest: accelerometer within this of its 0.5 s mean (g). 0.05 g.
+    /// Stillness: the accelerometer's spread over `rest_time` under this (g).
+    /// 0.03 g: a remote lying still shows 0.007 g in the emulator and
+    /// 0.014–0.018 g on the BROAD trials' rests (one 10-bit count is 0.01 g).
     pub rest_accel: f64,
-    /// Rest: the gyro's mean within this of the bias learned so far (rad/s). 1 °/s.
-    pub rest_gyro_offset: f64,
-    /// Rest must last this long before the bias is learned (s). 1.5 s.
+    /// Stillness: the accelerometer's trend over `rest_time` (the rate at
+    /// which gravity turns in the remote's frame, rad/s) under this. 3 °/s:
+    /// the BROAD rests' noise gives up to 1.6 °/s; a steady turn faster than
+    /// this about a level axis is motion, a slower one is taken for bias
+    /// (and corrected by VQF's own estimate in the default filter).
+    pub rest_turn: f64,
+    /// Stillness must last this long before the bias is learnt (s). 0.5 s.
     pub rest_time: f64,
-    /// Time constant of the bias learning at rest (s). 2 s.
+    /// Time constant of the bias refinement at later rests (s). 2 s.
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
     pub max_gap: f64,
@@ -99,6 +107,19 @@ pub struct FusionParams {
     /// `τ_acc` (s). 4.5 s: measured best on the BROAD trials (VQF's default
     /// 3 s: 0.70° mean; 2 s: 0.84°; 4 s: 0.67°; 4.5 s: 0.66°; 6 s: 0.67°).
     pub vqf_tau_acc: f64,
+    /// [`Filter::ClippedVqf`] until a bias is known: `τ_acc` (s), short so
+    /// that the inclination follows the accelerometer while the gyro drifts
+    /// with its unknown offset (VQF's own start-up averages over its first
+    /// τ for the same reason). 1 s.
+    pub vqf_unknown_tau_acc: f64,
+    /// [`Filter::ClippedVqf`] until a bias is known: the initial uncertainty
+    /// of VQF's motion bias estimate and its clipping bound (rad/s), wide
+    /// enough for a MotionPlus several °/s off its block. 10 °/s.
+    pub vqf_unknown_bias: f64,
+    /// VQF's motion bias estimate counts as known once its uncertainty
+    /// across the vertical (the part that tilts the estimate) is under this
+    /// (rad/s). 0.3 °/s.
+    pub bias_known_sigma: f64,
 }
 
 impl Default for FusionParams {
@@ -110,16 +131,19 @@ impl Default for FusionParams {
             violent_g: 0.1,
             clip_g: 3.3,
             clip_recovery: 1.5,
-            rest_gyro: 2f64.to_radians(),
-            rest_accel: 0.05,
-            rest_gyro_offset: 1f64.to_radians(),
-            rest_time: 1.5,
+            rest_gyro: 1f64.to_radians(),
+            rest_accel: 0.03,
+            rest_turn: 3f64.to_radians(),
+            rest_time: 0.5,
             bias_time_constant: 2.0,
             max_gap: 0.25,
             cheap_gain: 0.1,
             translation_time_constant: 0.4,
             accel_only_time_constant: 0.1,
             vqf_tau_acc: 4.5,
+            vqf_unknown_tau_acc: 1.0,
+            vqf_unknown_bias: 10f64.to_radians(),
+            bias_known_sigma: 0.3f64.to_radians(),
         }
     }
 }

@@ -22,6 +22,7 @@ use crate::fusion::score::{self, TrialScore, TruthRow};
 use crate::fusion::{Filter, FusionParams};
 use crate::recording::{self, Recording};
 use crate::runtime::{Pipeline, Profile};
+use crate::scripts::FusionSession;
 use crate::sim::pan::{GRAVITY, PanPose};
 use crate::sim::particles::{Particle, Particles};
 use crate::sim::{Scene, Simulator};
@@ -114,48 +115,54 @@ pub struct FusionRun {
     pub trials: usize,
 }
 
-/// One filter on one scripted motion, scored against the script's own truth.
+/// One filter on whole scripted sessions, scored against their own truth.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScriptFusionRun {
     /// Filter name.
     pub filter: String,
-    /// Script name.
+    /// The session (`session seed N`).
     pub script: String,
-    /// Inclination RMSE after the resting start (degrees).
+    /// Inclination RMSE over the whole session, nothing excluded (degrees).
     pub rmse_deg: f64,
     /// Largest inclination error (degrees).
     pub max_deg: f64,
 }
 
-/// Every filter on every scripted motion: the emulated remote (noise, bias,
-/// quantisation, clipping) and the driver feed the fusion live; the truth
-/// is the script's orientation at each sample's time.
+/// The seeds of the scripted sessions the report and the tests score.
+pub const SESSION_SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
+
+/// Runs a [`FusionSession`] through the emulated remote (noise, its gyro
+/// offset, quantisation, clipping) and the driver into the fusion, and
+/// scores the inclination against the session's own orientation at each
+/// sample's time, from the first sample to the last. Returns the RMSE and
+/// the largest error (degrees).
+pub fn score_session(session: &FusionSession, params: &FusionParams) -> Result<(f64, f64)> {
+    use wiimote::emulator::Emulator;
+    let emu = Emulator::new(session.emulator_config(), session.motion());
+    let mut w = wiimote::Wiimote::connect(emu, wiimote::Config::default())?;
+    let mut fusion = crate::fusion::Fusion::new(params.clone(), None);
+    let mut errors = Vec::new();
+    while w.now() < session.seconds() {
+        let Some(wiimote::Event::Sample(s)) = w.poll(std::time::Duration::from_millis(50))? else { continue };
+        let Some(pose) = fusion.update(&s) else { continue };
+        let truth = session.orientation_at(s.t).inverse_transform_vector(&Vector3::z());
+        errors.push(score::angle_deg(pose.up, truth));
+    }
+    Ok(score::rmse_and_max(&errors))
+}
+
+/// Every filter on the scripted sessions of [`SESSION_SEEDS`], whole.
 pub fn script_fusion_runs(filters: &[Filter]) -> Result<Vec<ScriptFusionRun>> {
-    use wiimote::emulator::{Emulator, EmulatorConfig};
     let mut out = Vec::new();
     for &filter in filters {
-        for script in crate::scripts::SCRIPTS.iter() {
-            let emu = Emulator::new(EmulatorConfig::default(), script.motion());
-            let mut w = wiimote::Wiimote::connect(emu, wiimote::Config::default())?;
-            let mut fusion = crate::fusion::Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
-            let (mut e2, mut n, mut max) = (0.0, 0usize, 0.0f64);
-            while w.now() < script.seconds {
-                let Some(wiimote::Event::Sample(s)) = w.poll(std::time::Duration::from_millis(50))? else { continue };
-                let Some(pose) = fusion.update(&s) else { continue };
-                if s.t < 2.5 {
-                    continue; // the resting start, where the bias is learnt
-                }
-                let truth = script.orientation_at(s.t).inverse_transform_vector(&Vector3::z());
-                let e = pose.up.angle(&truth).to_degrees();
-                e2 += e * e;
-                n += 1;
-                max = max.max(e);
-            }
+        for seed in SESSION_SEEDS {
+            let (rmse_deg, max_deg) =
+                score_session(&FusionSession::new(seed), &FusionParams { filter, ..FusionParams::default() })?;
             out.push(ScriptFusionRun {
                 filter: filter.name().to_string(),
-                script: script.name.into(),
-                rmse_deg: (e2 / n.max(1) as f64).sqrt(),
-                max_deg: max,
+                script: format!("session seed {seed}"),
+                rmse_deg,
+                max_deg,
             });
         }
     }
