@@ -62,7 +62,9 @@ pub enum Command {
         /// Record the play to this file.
         #[arg(long)]
         record: Option<PathBuf>,
-        /// A calibration file from `chahan calibrate` (seeds the gyro bias).
+        /// A calibration file from `chahan calibrate` (default: the one stored
+        /// for this remote, calibration/<device>.json). Its gyro bias seeds
+        /// the fusion only if it is this same remote's.
         #[arg(long)]
         calibration: Option<PathBuf>,
         /// A scene file.

@@ -36,8 +36,9 @@ pub struct PlayOptions {
     /// Write the trace here.
     pub trace: Option<PathBuf>,
     /// The user's calibration file (`chahan calibrate`): overrides the
-    /// factory accelerometer values and seeds the gyro bias; stored in the
-    /// recording's header.
+    /// factory accelerometer values and seeds the gyro bias (only if it is
+    /// this remote's, see [`calibration_for`]); stored in the recording's
+    /// header. Without it, the file stored for this remote is used.
     pub calibration: Option<PathBuf>,
     /// The viewer, if one shows the play.
     pub viewer: Option<ViewerLink>,
@@ -48,6 +49,41 @@ pub fn read_calibration(path: &Path) -> Result<wiimote::calibration::UserCalibra
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read the calibration file {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{} is not a chahan calibration file", path.display()))
+}
+
+/// Where `chahan calibrate` stores one file per remote, `LABEL.json`.
+pub const CALIBRATION_DIR: &str = "calibration";
+
+/// The calibration to use for the remote labelled `label`: the file given
+/// (`given`), or else the one stored for this remote in `dir`. A gyro bias
+/// is only ever taken from this same remote's calibration: a given file of
+/// another remote keeps its accelerometer values but not its bias (said on
+/// stderr).
+pub fn calibration_for(
+    label: &str,
+    given: Option<wiimote::calibration::UserCalibration>,
+    dir: &Path,
+) -> Option<wiimote::calibration::UserCalibration> {
+    let Some(mut cal) = given else {
+        let stored = dir.join(format!("{label}.json"));
+        return stored.exists().then(|| read_calibration(&stored)).and_then(|r| match r {
+            Ok(c) if c.device == label => Some(c),
+            Ok(c) => {
+                eprintln!("{} is for the remote {}, not {label}: not used", stored.display(), c.device);
+                None
+            }
+            Err(e) => {
+                eprintln!("{e:#}: not used");
+                None
+            }
+        });
+    };
+    if cal.device != label && cal.gyro_bias.is_some() {
+        eprintln!("the calibration is for the remote {}, this is {label}: its gyro bias is not used", cal.device);
+        cal.gyro_bias = None;
+        cal.gyro_noise = None;
+    }
+    Some(cal)
 }
 
 /// What the input thread sends.
@@ -88,13 +124,18 @@ pub fn play(opts: &PlayOptions, stop: Arc<AtomicBool>) -> Result<PlaySummary> {
     // only a viewer draws the texture
     scene.texture_sliding &= opts.viewer.is_some();
     // a scripted emulator runs on its own clock, as fast as it can, unless someone watches
-    let user = match &opts.calibration {
+    let given = match &opts.calibration {
         Some(p) => Some(read_calibration(p)?),
         None => None,
     };
     let pacing = if opts.input.script.is_some() && opts.viewer.is_none() { Pacing::Virtual } else { Pacing::RealTime };
+    let mut user = None;
+    let mut choose = |label: &str| {
+        user = calibration_for(label, given.clone(), Path::new(CALIBRATION_DIR));
+        user.clone()
+    };
     let (open, source, script) =
-        record::with_output(opts.record.as_deref(), || record::open(&opts.input, pacing, user.clone()))?;
+        record::with_output(opts.record.as_deref(), || record::open(&opts.input, pacing, &mut choose))?;
     let seconds = opts.input.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
     let mut header =
         header_for(open.remote.info(), open.product_id, source, opts.input.seed, script.map(|s| s.about.to_string()));
@@ -215,6 +256,7 @@ fn simulate(
     let mut latencies = Vec::new();
     let mut recent = RollingMedian::default();
     let mut lost = None;
+    let mut bias_told = None;
     loop {
         if let Some(link) = link {
             match next_control(&link.controls, Duration::ZERO) {
@@ -234,6 +276,13 @@ fn simulate(
                 let before = pipeline.sim().steps();
                 let start = Instant::now();
                 pipeline.push(&s, &mut |r| trace.row(r));
+                let known = s.gyro.is_some().then(|| pipeline.fusion().bias_known());
+                if link.is_none() && known.is_some() && known != bias_told {
+                    // headless: the same words on stderr, once each
+                    eprintln!("{} (t {:.2} s)", crate::session::bias_message(known == Some(true)), s.t);
+                    bias_told = known;
+                }
+                status.bias_known = known.or(status.bias_known);
                 if let Some(p) = publisher.as_mut() {
                     let steps = pipeline.sim().steps() - before;
                     if steps > 0 {
@@ -268,4 +317,44 @@ fn simulate(
     let pick =
         |q: f64| latencies.get(((latencies.len() as f64 - 1.0) * q).round().max(0.0) as usize).copied().unwrap_or(0.0);
     Ok(PlaySummary { run, latency_median_ms: pick(0.5), latency_p99_ms: pick(0.99), recording: None, lost })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wiimote::calibration::UserCalibration;
+
+    fn cal(device: &str) -> UserCalibration {
+        UserCalibration {
+            format: UserCalibration::FORMAT.into(),
+            version: 1,
+            device: device.into(),
+            gyro_bias: Some([0.05, -0.04, 0.07]),
+            gyro_noise: Some([0.004; 3]),
+            accel_offset: Some([514.0, 509.0, 517.0]),
+            accel_scale: Some([104.0, 103.0, 103.0]),
+        }
+    }
+
+    #[test]
+    fn the_bias_comes_only_from_the_same_remote() {
+        let dir = std::env::temp_dir().join(format!("chahan-calibration-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let write = |name: &str, c: &UserCalibration| {
+            std::fs::write(dir.join(format!("{name}.json")), serde_json::to_string(c).unwrap()).unwrap()
+        };
+        write("00-1f-32-aa-bb-cc", &cal("00-1f-32-aa-bb-cc"));
+        // a file copied under another remote's name
+        write("00-1f-32-dd-ee-ff", &cal("00-1f-32-aa-bb-cc"));
+        let stored = calibration_for("00-1f-32-aa-bb-cc", None, &dir).unwrap();
+        assert_eq!(stored.gyro_bias, cal("x").gyro_bias);
+        assert!(calibration_for("00-1f-32-dd-ee-ff", None, &dir).is_none());
+        assert!(calibration_for("00-1f-32-00-00-00", None, &dir).is_none());
+        // a file given for another remote: its accelerometer values, not its bias
+        let given = calibration_for("00-1f-32-dd-ee-ff", Some(cal("00-1f-32-aa-bb-cc")), &dir).unwrap();
+        assert_eq!((given.gyro_bias, given.accel_offset), (None, cal("x").accel_offset));
+        let own = calibration_for("00-1f-32-aa-bb-cc", Some(cal("00-1f-32-aa-bb-cc")), &dir).unwrap();
+        assert!(own.gyro_bias.is_some());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

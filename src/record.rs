@@ -90,19 +90,21 @@ pub struct RecordOptions {
     pub hand: Option<std::sync::Arc<crate::hand::HandInput>>,
 }
 
-/// Opens the remote a recording or a play asks for.
+/// Opens the remote a recording or a play asks for, with the user
+/// calibration `user` gives for the remote's label (if any).
 pub fn open(
     opts: &RecordOptions,
     pacing: Pacing,
-    user: Option<wiimote::calibration::UserCalibration>,
+    user: &mut dyn FnMut(&str) -> Option<wiimote::calibration::UserCalibration>,
 ) -> Result<(OpenRemote, &'static str, Option<&'static scripts::Script>)> {
-    let driver = wiimote::Config { user_calibration: user, ..wiimote::Config::default() };
+    let mut driver = |label: &str| wiimote::Config { user_calibration: user(label), ..wiimote::Config::default() };
     if !opts.emulate {
         if opts.script.is_some() {
             bail!("--script needs --emulate");
         }
-        return Ok((remote::open_device(opts.device.as_deref(), driver)?, "wiimote", None));
+        return Ok((remote::open_device_for(opts.device.as_deref(), driver)?, "wiimote", None));
     }
+    let driver = driver(remote::EMULATOR_LABEL);
     let script = match opts.script.as_deref() {
         Some(name) => Some(
             scripts::find(name)
@@ -126,7 +128,7 @@ pub fn open(
 /// the recording with what was read so far on disk, and an error.
 pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u64> {
     let pacing = if opts.script.is_some() { Pacing::Virtual } else { Pacing::RealTime };
-    let (mut open, source, script) = with_output(Some(path), || open(opts, pacing, None))?;
+    let (mut open, source, script) = with_output(Some(path), || open(opts, pacing, &mut |_| None))?;
     let seconds = opts.seconds.or(script.map(|s| s.seconds)).unwrap_or(f64::INFINITY);
     let notes = script.map(|s| format!("script {}: {}", s.name, s.about));
     let header = header_for(open.remote.info(), open.product_id, source, opts.seed, notes);

@@ -18,13 +18,22 @@ pub struct OpenRemote {
 
 /// Opens a real remote (`path`, or the first one found) and runs the handshake.
 pub fn open_device(path: Option<&str>, config: Config) -> Result<OpenRemote> {
+    open_device_for(path, |_| config)
+}
+
+/// [`open_device`] with the driver's configuration chosen for the remote
+/// found (by its label: a calibration belongs to one remote).
+pub fn open_device_for(path: Option<&str>, config: impl FnOnce(&str) -> Config) -> Result<OpenRemote> {
     let transport = HidTransport::open(path)?;
     let desc = transport.description().clone();
     let label = file_label(desc.serial.as_deref().unwrap_or(&desc.path));
-    let remote = Wiimote::connect(Box::new(transport) as Box<dyn Transport>, config)
+    let remote = Wiimote::connect(Box::new(transport) as Box<dyn Transport>, config(&label))
         .with_context(|| format!("the Wii Remote at {} did not complete its set-up", desc.path))?;
     Ok(OpenRemote { remote, label, product_id: desc.product_id })
 }
+
+/// The emulated remote's label.
+pub const EMULATOR_LABEL: &str = "emulator";
 
 /// Opens the emulated remote driven by `motion`.
 pub fn open_emulator(
@@ -36,7 +45,7 @@ pub fn open_emulator(
     let product_id = config.product_id;
     let emulator = Emulator::new(config, motion).with_pacing(pacing);
     let remote = Wiimote::connect(Box::new(emulator) as Box<dyn Transport>, driver)?;
-    Ok(OpenRemote { remote, label: "emulator".into(), product_id })
+    Ok(OpenRemote { remote, label: EMULATOR_LABEL.into(), product_id })
 }
 
 /// Turns a serial number or path into a file name: letters, digits, `-`, `_`.

@@ -124,6 +124,11 @@ impl Pipeline {
         &self.sim
     }
 
+    /// The fusion, to read.
+    pub fn fusion(&self) -> &Fusion {
+        &self.fusion
+    }
+
     /// The fusion.
     pub fn fusion_mut(&mut self) -> &mut Fusion {
         &mut self.fusion

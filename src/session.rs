@@ -63,6 +63,19 @@ pub struct Status {
     pub battery: Option<u8>,
     /// The MotionPlus state ("active", "absent", …).
     pub motion_plus: String,
+    /// Live play: whether the fusion knows the gyro bias yet (`None` where
+    /// it is not reported).
+    pub bias_known: Option<bool>,
+}
+
+/// What the player is told about the gyro bias (the "put it down"
+/// convention: until the bias is known the remote should lie still).
+pub fn bias_message(known: bool) -> &'static str {
+    if known {
+        "gyro bias learnt"
+    } else {
+        "put the remote down and hold it still for a moment: learning the gyro bias"
+    }
 }
 
 /// One published frame.

@@ -57,6 +57,9 @@ pub fn lines(status: &Status, frame: &FrameStats, layers: Layers, emulated_hand:
         remote = format!("latency {:.2} ms (median)   {remote}", l * 1e3);
     }
     out.push(remote);
+    if let Some(known) = status.bias_known {
+        out.push(crate::session::bias_message(known).into());
+    }
     if let Some(why) = &status.ended {
         out.push(format!("ended: {why}"));
     }
@@ -136,6 +139,12 @@ mod tests {
         };
         let l = lines(&status, &FrameStats::default(), Layers::default(), false);
         assert!(l[0].contains("t 1.50 s / 10.00 s") && l[0].contains("×0.5") && l[0].contains("PAUSED"), "{l:?}");
+        assert!(!l.iter().any(|l| l.contains("gyro bias")), "a replay says nothing of the bias");
+        for (known, says) in [(false, "hold it still"), (true, "bias learnt")] {
+            let live = Status { bias_known: Some(known), ..status.clone() };
+            let l = lines(&live, &FrameStats::default(), Layers::default(), false);
+            assert!(l.iter().any(|l| l.contains(says)), "{l:?}");
+        }
         let (w, h, px) = rasterise(&l, 640).unwrap();
         assert_eq!(px.len() as u32, w * h);
         // white text on the dark box
