@@ -1,16 +1,14 @@
 //! Scores the fusion on BROAD-derived recordings: `cargo run --release
 //! --example broad_score -- DIR [filter]` where DIR holds NAME.jsonl and
 //! NAME.truth.jsonl pairs.
-use chahan::fusion::{Filter, FusionParams};
+use chahan::fusion::FusionParams;
 use chahan::report::{read_truth, score_recording};
 
 fn main() -> anyhow::Result<()> {
-    let dir = std::env::args().nth(1).ok_or_else(|| anyhow::anyhow!("usage: broad_score DIR [cheap]"))?;
+    let dir = std::env::args().nth(1).ok_or_else(|| anyhow::anyhow!("usage: broad_score DIR [PARAMS_JSON]"))?;
     let mut params = FusionParams::default();
-    match std::env::args().nth(2).as_deref() {
-        Some("cheap") => params.filter = Filter::Cheap,
-        Some(json) => params = serde_json::from_str(json)?,
-        None => {}
+    if let Some(json) = std::env::args().nth(2) {
+        params = serde_json::from_str(&json)?;
     }
     let mut names: Vec<_> = std::fs::read_dir(&dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))

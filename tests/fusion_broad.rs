@@ -38,15 +38,6 @@ fn fast_translation_that_clips_the_accelerometer() {
 }
 
 #[test]
-fn the_cheap_filter_is_good_on_gentle_motion_and_fails_on_fast_rotation() {
-    let cheap = FusionParams { filter: Filter::Cheap, ..FusionParams::default() };
-    assert!(run("02_undisturbed_slow_rotation_B", &cheap).rmse_deg < 1.0);
-    let fast = run("07_undisturbed_fast_rotation_B", &cheap);
-    let main = run("07_undisturbed_fast_rotation_B", &FusionParams::default());
-    assert!(fast.rmse_deg > 2.0 * main.rmse_deg, "{fast:?} vs {main:?}");
-}
-
-#[test]
 fn the_vqf_reference_fails_where_the_accelerometer_clips_and_chahan_does_not() {
     // the published reference: official VQF gives 15.6° on this trial
     let vqf = run(

@@ -53,7 +53,7 @@ fn the_quick_report_writes_markdown_json_and_plots() {
     }
     assert!(j["peer_runs"].is_array());
     let scripted = j["script_fusion_runs"].as_array().unwrap();
-    assert_eq!(scripted.len(), 6, "every script");
+    assert_eq!(scripted.len(), chahan::report::SESSION_SEEDS.len(), "every session");
     assert!(scripted.iter().all(|r| r["rmse_deg"].as_f64().unwrap() < 1.5), "{scripted:?}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("table 4.1") && md.contains("table 4.2") && md.contains("E5200"));

@@ -68,9 +68,9 @@ fn a_bad_scene_file_is_a_usage_error_naming_the_key() {
 #[test]
 fn a_scene_can_choose_the_fusion_filter_and_its_constants() {
     let s: Scene =
-        serde_json::from_str(r#"{"fusion": {"filter": "cheap", "translation_time_constant": 0.2}}"#).unwrap();
-    assert_eq!(s.fusion.filter, chahan::fusion::Filter::Cheap);
+        serde_json::from_str(r#"{"fusion": {"filter": "chahan", "translation_time_constant": 0.2}}"#).unwrap();
+    assert_eq!(s.fusion.filter, chahan::fusion::Filter::Chahan);
     assert_eq!(s.fusion.translation_time_constant, 0.2);
-    let e = serde_json::from_str::<Scene>(r#"{"fusion": {"filtre": "cheap"}}"#).unwrap_err().to_string();
+    let e = serde_json::from_str::<Scene>(r#"{"fusion": {"filtre": "chahan"}}"#).unwrap_err().to_string();
     assert!(e.contains("unknown field `filtre`"), "{e}");
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use chahan::fusion::{Filter, Fusion, FusionParams};
+use chahan::fusion::{Fusion, FusionParams};
 use chahan::runtime::Pipeline;
 use chahan::sim::pan::{GRAVITY, PanPose, pitch_roll};
 use chahan::sim::params::Params;
@@ -226,9 +226,8 @@ fn parameter_extremes() {
 
 #[test]
 fn stiff_fusion_settings_stay_stable() {
-    // a gain of 100 at 100 Hz, and a translation time constant of 1 ms at 30 Hz
+    // a low-pass of 0.1 ms at 100 Hz, and a translation time constant of 1 ms at 30 Hz
     for (params, dt) in [
-        (FusionParams { filter: Filter::Cheap, cheap_gain: 100.0, ..FusionParams::default() }, 0.01),
         (FusionParams { accel_time_constant: 1e-4, calm_time_constant: 1e-4, ..FusionParams::default() }, 0.01),
         (FusionParams { translation_time_constant: 0.001, ..FusionParams::default() }, 1.0 / 30.0),
     ] {

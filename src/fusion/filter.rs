@@ -6,7 +6,6 @@ use std::fmt::Debug;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::chahan::ChahanFilter;
-use super::cheap::CheapFilter;
 use super::clipped_vqf::ClippedVqf;
 use super::madgwick::MadgwickReference;
 use super::params::{Filter, FusionParams};
@@ -37,12 +36,6 @@ pub trait TiltFilter: Debug + Send {
     /// The orientation, remote → world (identity before the first estimate).
     fn orientation(&self) -> UnitQuaternion<f64>;
 
-    /// For filters that track the up direction alone (no yaw): world up in
-    /// the remote's frame; `None` for the others.
-    fn up_only(&self) -> Option<Vector3<f64>> {
-        None
-    }
-
     /// The bias became known for the first time: what the unknown bias
     /// turned before now may be undone.
     fn bias_learnt(&mut self) {}
@@ -64,7 +57,6 @@ impl Filter {
     pub fn build(self, params: &FusionParams) -> Box<dyn TiltFilter> {
         match self {
             Self::Chahan => Box::new(ChahanFilter::new(params.clone())),
-            Self::Cheap => Box::new(CheapFilter::new(params.clone())),
             Self::ClippedVqf => Box::new(ClippedVqf::new(params.clone())),
             Self::Vqf => Box::new(VqfReference::default()),
             Self::Madgwick => Box::new(MadgwickReference::default()),

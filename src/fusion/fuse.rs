@@ -126,19 +126,11 @@ impl Fusion {
     /// The orientation once, as a matrix: the translation rotates the
     /// acceleration with it, and "up" is its third row.
     fn pose(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>) -> FusedPose {
-        let (up, rotation, matrix) = match self.filter.up_only() {
-            Some(up) => {
-                let rotation = pitch_roll_rotation(up);
-                (up, rotation, rotation.to_rotation_matrix())
-            }
-            None => {
-                let r = self.filter.orientation().to_rotation_matrix();
-                let m = r.matrix();
-                let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
-                (up, pitch_roll_rotation(up), r)
-            }
-        };
-        self.translation.update(dt, accel, &matrix, &self.params);
+        let r = self.filter.orientation().to_rotation_matrix();
+        let m = r.matrix();
+        let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+        let rotation = pitch_roll_rotation(up);
+        self.translation.update(dt, accel, &r, &self.params);
         let tr = &self.translation;
         FusedPose {
             t,
@@ -161,7 +153,7 @@ mod tests {
     #[test]
     fn a_still_remote_is_level_and_learns_its_bias() {
         let bias = [0.05, -0.03, 0.07];
-        for filter in [Filter::ClippedVqf, Filter::Chahan, Filter::Cheap] {
+        for filter in [Filter::ClippedVqf, Filter::Chahan] {
             let mut f = Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
             let mut out = None;
             for k in 0..1000 {

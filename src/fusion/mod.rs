@@ -5,13 +5,12 @@
 //! The way of a sample: [`Fusion`] (`fuse.rs`) learns the gyro bias at rest
 //! (`rest.rs`), feeds one [`TiltFilter`] (`filter.rs`, built from the
 //! [`Filter`] setting in `params.rs`: `clipped_vqf.rs`, the default;
-//! `chahan.rs`; `cheap.rs`; the references `vqf.rs` and `madgwick.rs`), and
+//! `chahan.rs`; the references `vqf.rs` and `madgwick.rs`), and
 //! integrates the translation (`translation.rs`). `score.rs` holds the
 //! scoring maths against a ground truth.
 
 mod accel_only;
 mod chahan;
-mod cheap;
 mod clipped_vqf;
 mod filter;
 mod fuse;
@@ -25,7 +24,6 @@ mod vqf;
 mod zero_rate;
 
 pub use chahan::ChahanFilter;
-pub use cheap::CheapFilter;
 pub use clipped_vqf::ClippedVqf;
 pub use filter::{FilterInput, TiltFilter};
 pub use fuse::{FusedPose, Fusion};

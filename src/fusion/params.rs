@@ -11,10 +11,6 @@ pub enum Filter {
     /// chahan's own: strapdown gyro + low-passed accelerometer inclination
     /// + clipping recovery + rest-learned bias.
     Chahan,
-    /// A complementary filter on the up direction alone (the gyro turns it,
-    /// unclipped samples near 1 g pull it toward the measured gravity; the
-    /// bias learnt at rest): cheaper, far less accurate under fast motion.
-    Cheap,
     /// The default: VQF's core (the `vqf-rs` port: inclination from a
     /// low-passed accelerometer in an almost-inertial frame, Kalman bias
     /// estimation in motion and at rest) fed the gyro minus the bias learnt
@@ -42,7 +38,6 @@ impl Filter {
     pub fn name(self) -> &'static str {
         match self {
             Self::Chahan => "chahan",
-            Self::Cheap => "cheap",
             Self::ClippedVqf => "clipped_vqf",
             Self::Vqf => "vqf",
             Self::Madgwick => "madgwick",
@@ -93,10 +88,6 @@ pub struct FusionParams {
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
     pub max_gap: f64,
-    /// Gain of the cheap filter (1/s). 0.1: mean 1.69°, worst 5.88° on the BROAD
-    /// trials (0.05: 1.53°/6.32°, 0.2: 2.12°/6.68°, 0.4: 2.93°/11.6°); 0.1
-    /// for the smaller worst case.
-    pub cheap_gain: f64,
     /// Translation: time constant of the leaks back to rest (s). 0.4 s.
     pub translation_time_constant: f64,
     /// Without a MotionPlus: time constant of the accelerometer low-pass that
@@ -137,7 +128,6 @@ impl Default for FusionParams {
             rest_time: 0.5,
             bias_time_constant: 2.0,
             max_gap: 0.25,
-            cheap_gain: 0.1,
             translation_time_constant: 0.4,
             accel_only_time_constant: 0.1,
             vqf_tau_acc: 4.5,

@@ -1,6 +1,6 @@
 //! The rotation helpers the filters share: the pitch/roll convention, the
-//! pan's rotation from an up vector, a small-angle turn, and the exact
-//! first-order low-pass coefficient.
+//! pan's rotation from an up vector, and the exact first-order low-pass
+//! coefficient.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -9,17 +9,6 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// `up = (−sin roll·cos pitch, sin pitch, cos roll·cos pitch)`.
 pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
     (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
-}
-
-/// `u` turned by the rotation `−θ` (a body-frame vector under the body's
-/// rotation `θ = ω·dt`): the exponential's series to third order,
-/// `u − θ×u + ½ θ×(θ×u) − ⅙ θ×(θ×(θ×u))`, off by `|θ|⁴/24` — at 1000 °/s and
-/// 100 Hz about 1e-5 rad a step, where the first-order step is off by 3e-3.
-pub(crate) fn turn(u: Vector3<f64>, theta: Vector3<f64>) -> Vector3<f64> {
-    let c1 = theta.cross(&u);
-    let c2 = theta.cross(&c1);
-    let c3 = theta.cross(&c2);
-    u - c1 + c2 * 0.5 - c3 * (1.0 / 6.0)
 }
 
 /// First-order low-pass coefficient for a step: `1 − e^{−dt/τ}` (exact,

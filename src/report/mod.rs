@@ -298,7 +298,7 @@ impl Plan {
             Self {
                 recordings: vec!["tosses", "throw-out", "slide", "flip"],
                 settings,
-                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
+                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
             }
         }

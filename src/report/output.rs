@@ -154,11 +154,13 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = 0.1), fed the gyro minus a zero-rate from the first 0.4 s, through the same decoding and scoring. `clipped_vqf` (the default) is VQF's core behind chahan's clipping handling and rest-learnt bias. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): clipped_vqf mean 0.66°, worst 1.53°; chahan 0.78°, 1.81°; cheap 1.69°, 5.88°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°."
+        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = {}), fed the gyro minus a zero-rate from the first {} s, through the same decoding and scoring. `clipped_vqf` (the default) is VQF's core behind chahan's clipping handling and the bias learnt from any half second of stillness. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): clipped_vqf mean 0.66°, worst 1.53°; chahan 0.78°, 1.82°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°.",
+        crate::fusion::MADGWICK_BETA,
+        crate::fusion::REFERENCE_ZERO_RATE_S
     );
     let _ = writeln!(
         s,
-        "\nOn the scripted motions (the emulated remote with noise, bias, quantisation and clipping; truth: the script's own orientation; after the 2 s rest):\n"
+        "\nOn whole scripted sessions, scored from the first sample to the last with nothing excluded (the emulated remote with noise, quantisation, clipping and a gyro up to ±5 °/s per axis off its block; 1 s of rest, six faces, slow tilts with wrist yaw, tosses, turning over, a 7 Hz shake that clips, a 1400 °/s spin; truth: the session's own orientation):\n"
     );
     let _ = writeln!(s, "| filter | script | RMSE (°) | max (°) |");
     let _ = writeln!(s, "|---|---|---|---|");
