@@ -46,22 +46,22 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 106.7, 1093.3, 1, 200),
+    ("throw-out", 84.0, 1116.0, 1, 200),
     ("flip", 0.0, 1200.0, 1, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 249.2, 950.8, 0, 1000),
+    ("shake", 248.9, 951.1, 0, 1000),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
 /// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
 const THESIS_TRACES: [(&str, u64, usize); 6] = [
-    ("slide", 0x1867caaf62336e38, 1401004),
-    ("tosses", 0x8335121f2530f808, 944429),
-    ("throw-out", 0x5c5c3c92b49c7904, 633672),
-    ("flip", 0x5f1d67eebb089a8e, 663767),
-    ("shake", 0x438f325742ac7905, 700628),
-    ("spin", 0x112200748d842dc6, 694214),
+    ("slide", 0xc7b958ec9b145da4, 1407221),
+    ("tosses", 0x5da71bb0616865f6, 939380),
+    ("throw-out", 0x64189e6a9e13de94, 634029),
+    ("flip", 0x2b386c81c6a696f7, 666780),
+    ("shake", 0x0473a0232a383c50, 703838),
+    ("spin", 0xd329e5e7a9b11dbc, 698333),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {

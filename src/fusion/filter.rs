@@ -30,13 +30,18 @@ pub trait TiltFilter: Debug + Send {
     /// The orientation, remote → world (identity before the first estimate).
     fn orientation(&self) -> UnitQuaternion<f64>;
 
-    /// For filters that track the up direction alone (no yaw): world up in
-    /// the remote's frame; `None` for the others.
-    fn up_only(&self) -> Option<Vector3<f64>> {
-        None
-    }
-
     /// The bias became known for the first time: what the unknown bias
     /// turned before now may be undone.
     fn bias_learnt(&mut self) {}
+
+    /// The bias the filter estimates itself on top of the one it is fed
+    /// (rad/s); `None` for filters that estimate none.
+    fn own_bias(&self) -> Option<Vector3<f64>> {
+        None
+    }
+
+    /// The filter's own bias estimate is certain enough to count as known.
+    fn bias_converged(&self) -> bool {
+        false
+    }
 }

@@ -63,15 +63,22 @@ impl Fusion {
         }
     }
 
-    /// The gyro bias estimate (rad/s, remote frame).
+    /// The gyro bias estimate (rad/s, remote frame): the one seeded or
+    /// learnt at rest plus what the filter estimated itself in motion.
     pub fn bias(&self) -> Vector3<f64> {
-        self.bias.bias()
+        self.bias.bias() + self.filter.own_bias().unwrap_or_default()
     }
 
-    /// A gyro bias is known (seeded from a calibration, or learnt at rest):
-    /// until then the player is asked to hold the remote still.
+    /// A gyro bias is known: seeded from a calibration, learnt at a rest, or
+    /// estimated in motion to within [`FusionParams::bias_known_sigma`].
+    /// Until then the player is asked to put the remote down.
     pub fn bias_known(&self) -> bool {
-        self.bias.known()
+        self.bias.known() || self.filter.bias_converged()
+    }
+
+    /// The remote was still over the last [`FusionParams::rest_time`].
+    pub fn still(&self) -> bool {
+        self.bias.still()
     }
 
     /// Samples rejected for not being finite.
@@ -119,19 +126,11 @@ impl Fusion {
     /// The orientation once, as a matrix: the translation rotates the
     /// acceleration with it, and "up" is its third row.
     fn pose(&mut self, t: f64, dt: f64, accel: Option<Vector3<f64>>) -> FusedPose {
-        let (up, rotation, matrix) = match self.filter.up_only() {
-            Some(up) => {
-                let rotation = pitch_roll_rotation(up);
-                (up, rotation, rotation.to_rotation_matrix())
-            }
-            None => {
-                let r = self.filter.orientation().to_rotation_matrix();
-                let m = r.matrix();
-                let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
-                (up, pitch_roll_rotation(up), r)
-            }
-        };
-        self.translation.update(dt, accel, &matrix, &self.params);
+        let r = self.filter.orientation().to_rotation_matrix();
+        let m = r.matrix();
+        let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
+        let rotation = pitch_roll_rotation(up);
+        self.translation.update(dt, accel, &r, &self.params);
         let tr = &self.translation;
         FusedPose {
             t,
@@ -154,7 +153,7 @@ mod tests {
     #[test]
     fn a_still_remote_is_level_and_learns_its_bias() {
         let bias = [0.05, -0.03, 0.07];
-        for filter in [Filter::ClippedVqf, Filter::Chahan, Filter::Cheap] {
+        for filter in [Filter::ClippedVqf, Filter::Chahan] {
             let mut f = Fusion::new(FusionParams { filter, ..FusionParams::default() }, None);
             let mut out = None;
             for k in 0..1000 {

@@ -6,4 +6,4 @@ pub mod link;
 mod open;
 pub mod scripts;
 
-pub use open::{OpenError, OpenRemote, file_label, open_device, open_emulator};
+pub use open::{EMULATOR_LABEL, OpenError, OpenRemote, file_label, open_device, open_device_for, open_emulator};

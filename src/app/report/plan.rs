@@ -44,7 +44,7 @@ impl Plan {
             Self {
                 recordings: vec!["tosses", "throw-out", "slide", "flip"],
                 settings,
-                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Cheap, Filter::Vqf, Filter::Madgwick],
+                filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
                 grid: GridPlan::new(false),
             }
