@@ -1,19 +1,24 @@
 //! chahan: a Wii Remote with MotionPlus as the handle of a virtual frying
 //! pan, with the fried rice in it simulated in real time.
 //!
-//! The data's way through the crate, one module per stage, each importing
-//! only from the stages after it (never back up the line):
+//! The data's way through the crate, one module per stage. No module
+//! imports one that imports it back (no cycles, checked by
+//! `tests/architecture.rs`), the simulator imports nothing from the rest of
+//! the crate (it owns its input, the pose, which fusion produces), and no
+//! library module names a command:
 //!
 //! 1. `wiimote` (the driver crate): HID reports → decoded [`wiimote::Sample`]s.
-//! 2. [`remote`]: opening a real remote or the emulated one, and the motions
-//!    that move the emulated one (the scripts, the hand the viewer drives).
+//! 2. [`remote`]: opening a real remote or the emulated one, what the input
+//!    loops do with the driver's warnings and drop-outs, and the motions that
+//!    move the emulated one (the scripts, the hand the viewer drives).
 //! 3. [`recording`]: the recording format (raw reports with a header) and
 //!    its decoding through the driver's own decoder.
 //! 4. [`scene`]: a scene file read and validated in one place: the
 //!    simulator's part and the fusion's part.
 //! 5. [`fusion`]: samples → the pan's pose (pitch/roll, translation).
-//! 6. [`sim`]: the thesis's solid-group model, stepping on poses. It imports
-//!    nothing from the rest of the crate.
+//! 6. [`sim`]: the thesis's solid-group model, stepping on poses, with the
+//!    granular model inside the pan (angle of repose, spilling over the rim)
+//!    as the default and the thesis's printed one behind a scene switch.
 //! 7. [`pipeline`]: samples → fusion → fixed simulator steps on the samples'
 //!    own clock, and the per-step trace.
 //! 8. [`replay`]: a recording decoded and run through the pipeline.

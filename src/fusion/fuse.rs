@@ -7,9 +7,9 @@ use wiimote::Sample;
 use super::filter::{FilterInput, TiltFilter};
 use super::params::FusionParams;
 use super::rest::BiasLearner;
-use super::rotation::{pitch_roll_of, pitch_roll_rotation};
 use super::translation::Translation;
 use crate::sim::pan::PanPose;
+use crate::sim::pan::{pitch_roll_of, pitch_roll_rotation};
 
 /// The fused pose at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -24,11 +24,11 @@ mod translation;
 mod vqf;
 mod zero_rate;
 
+pub use crate::sim::pan::pitch_roll_of;
 pub use chahan::ChahanFilter;
 pub use clipped_vqf::ClippedVqf;
 pub use filter::{FilterInput, TiltFilter};
 pub use fuse::{FusedPose, Fusion};
 pub use madgwick::MadgwickReference;
 pub use params::{Filter, FusionParams, MADGWICK_BETA, REFERENCE_ZERO_RATE_S};
-pub use rotation::pitch_roll_of;
 pub use vqf::VqfReference;

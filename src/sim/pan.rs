@@ -173,6 +173,33 @@ pub fn pitch_roll(pitch: f64, roll: f64) -> UnitQuaternion<f64> {
         * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), roll)
 }
 
+/// Pitch and roll of an up vector given in the remote's frame, with
+/// `R = R_x(pitch)·R_y(roll)` taking the remote frame to the world:
+/// `up = (−sin roll·cos pitch, sin pitch, cos roll·cos pitch)`.
+pub fn pitch_roll_of(up: Vector3<f64>) -> (f64, f64) {
+    (up.y.clamp(-1.0, 1.0).asin(), (-up.x).atan2(up.z))
+}
+
+/// `R_x(pitch)·R_y(roll)` for the up vector `up = R⁻¹ ẑ` (unit), without
+/// trigonometry. With `up = (−sin r·cos p, sin p, cos r·cos p)` the half
+/// angles are the directions of `(1 + cos p, sin p)` and
+/// `(cos p + up.z, −up.x) = cos p·(1 + cos r, sin r)`, so the quaternion
+/// `(c_p c_r, s_p c_r, c_p s_r, s_p s_r)` (half angles) is their products
+/// under one normalisation: two square roots in a row, not five.
+pub fn pitch_roll_rotation(up: Vector3<f64>) -> UnitQuaternion<f64> {
+    let sp = up.y.clamp(-1.0, 1.0);
+    let cp = (1.0 - sp * sp).max(0.0).sqrt();
+    let (pc, ps) = (1.0 + cp, sp);
+    let (mut rc, mut rs) = (cp + up.z, -up.x);
+    let roll_norm2 = rc * rc + rs * rs;
+    if roll_norm2 < 1e-24 {
+        // upside down (roll π), or pitch ±90° where roll is undefined (take 0)
+        (rc, rs) = if cp > 1e-9 { (0.0, 1.0) } else { (1.0, 0.0) };
+    }
+    let inv = 1.0 / ((pc * pc + ps * ps) * (rc * rc + rs * rs)).sqrt();
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(pc * rc * inv, ps * rc * inv, pc * rs * inv, ps * rs * inv))
+}
+
 /// The distance from a point inside a convex polygon (counter-clockwise) to
 /// its boundary (m); negative outside.
 pub fn wall_distance(polygon: &[Vector2<f64>], p: Vector2<f64>) -> f64 {
@@ -200,8 +227,9 @@ pub struct ThesisPan {
 /// The thesis's pan.
 pub const THESIS_PAN: ThesisPan = ThesisPan { diameter: 0.325, height: 0.066, sides: 64 };
 
-/// Standard gravity (m/s²).
-pub const GRAVITY: f64 = 9.80665;
+/// Standard gravity (m/s²), defined once for both crates (in the driver,
+/// whose accelerometer reads in units of it).
+pub use wiimote::GRAVITY;
 
 /// The force per unit mass on the rice in the pan frame: gravity plus the
 /// inertial force of the pan's translation (3.6.2; the inertial force of
@@ -258,5 +286,26 @@ mod tests {
         assert!((f.x.abs() - GRAVITY * 20f64.to_radians().sin()).abs() < 1e-9);
         let falling = PanPose { acceleration: Vector3::new(0.0, 0.0, -2.0 * GRAVITY), ..PanPose::default() };
         assert!(force_in_pan(&falling).z > 0.0);
+    }
+
+    #[test]
+    fn pitch_and_roll_convention() {
+        for (p, r) in [(0.3, 0.0), (0.0, -0.4), (0.5, 0.7), (-1.2, 2.5)] {
+            let up = pitch_roll(p, r).inverse_transform_vector(&Vector3::z());
+            let (p2, r2) = pitch_roll_of(up);
+            assert!((p - p2).abs() < 1e-12 && (r - r2).abs() < 1e-12, "({p}, {r}) → ({p2}, {r2})");
+        }
+        // tilting the remote's +y end up (positive pitch) shows +y in "up"
+        let up = pitch_roll(0.2, 0.0).inverse_transform_vector(&Vector3::z());
+        assert!(up.y > 0.0);
+    }
+
+    #[test]
+    fn the_rotation_from_up_matches_pitch_then_roll() {
+        for (p, r) in [(0.3, 0.0), (0.0, -0.4), (0.5, 0.7), (-1.2, 2.5), (0.0, 3.1)] {
+            let q = pitch_roll(p, r);
+            let up = q.inverse_transform_vector(&Vector3::z());
+            assert!(pitch_roll_rotation(up).angle_to(&q) < 1e-9, "({p}, {r})");
+        }
     }
 }

@@ -15,9 +15,6 @@ pub const MOTION_PLUS_CALIBRATION_ADDRESS: u32 = 0xA60020;
 /// Size of the MotionPlus calibration.
 pub const MOTION_PLUS_CALIBRATION_LEN: usize = 32;
 
-/// Standard gravity, m/s².
-pub const G: f64 = 9.80665;
-
 /// Why a calibration block was not used.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum CalibrationError {

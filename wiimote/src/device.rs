@@ -497,7 +497,7 @@ impl<T: Transport> Wiimote<T> {
                     self.warn("both accelerometer calibration blocks are corrupt; using nominal values");
                 }
             }
-            Err(e @ (Error::Disconnected | Error::Hid(_))) => return Err(e),
+            Err(e @ (Error::Disconnected | Error::Hid { .. })) => return Err(e),
             Err(e) => {
                 self.warn(&format!("could not read the accelerometer calibration ({e}); using nominal values"));
                 self.info.accel_block = nominal_accel_block().to_vec();
@@ -577,7 +577,7 @@ impl<T: Transport> Wiimote<T> {
                 }
                 self.info.motion_plus_block = Some(block);
             }
-            Err(e @ (Error::Disconnected | Error::Hid(_))) => return Err(e),
+            Err(e @ (Error::Disconnected | Error::Hid { .. })) => return Err(e),
             Err(e) => self.warn(&format!("could not read the MotionPlus calibration ({e}); using nominal values")),
         }
         Ok(())
@@ -843,7 +843,7 @@ impl<T: Transport> Wiimote<T> {
 /// Passes on the errors no retry can mend (the link is gone); swallows the rest.
 fn fatal(e: Error) -> Result<()> {
     match e {
-        Error::Disconnected | Error::Hid(_) => Err(e),
+        Error::Disconnected | Error::Hid { .. } => Err(e),
         _ => Ok(()),
     }
 }

@@ -42,9 +42,20 @@ pub enum Error {
         /// The remote's error code.
         code: RemoteError,
     },
-    /// The HID layer failed.
-    #[error("HID error on the Wii Remote: {0}")]
-    Hid(String),
+    /// The HID layer failed: what was being done, and what it said.
+    #[error("HID error on the Wii Remote while {context}: {source}")]
+    Hid {
+        /// What was being done ("listing devices", "opening /dev/hidraw3", "reading").
+        context: String,
+        /// The HID layer's own error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A device path that cannot be handed to the HID layer.
+    #[error("{path:?} is not a HID device path")]
+    InvalidPath {
+        /// The path given.
+        path: String,
+    },
 }
 
 /// The driver's result type.

@@ -42,3 +42,7 @@ pub use decoder::{DecodeCounters, Decoded, Decoder, Sample};
 pub use device::{Config, DeviceInfo, Direction, Event, MotionPlusState, RawReport, Wiimote};
 pub use error::{Error, Result};
 pub use transport::Transport;
+
+/// Standard gravity (m/s²): the unit the accelerometer reads in (1 g), and
+/// the one gravity of the whole program (the simulator's too).
+pub const GRAVITY: f64 = 9.80665;

@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use wiimote::calibration::G;
+use wiimote::GRAVITY as G;
 use wiimote::emulator::{Emulator, EmulatorConfig, MotionSource, Trajectory};
 use wiimote::{Config, Event, Sample, Wiimote};
 

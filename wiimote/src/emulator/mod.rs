@@ -21,7 +21,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::calibration::{AccelCalibration, G, MotionPlusCalibration};
+use crate::GRAVITY as G;
+use crate::calibration::{AccelCalibration, MotionPlusCalibration};
 use crate::motion_plus::{self, GyroFrame, MotionPlusId, MotionPlusMode};
 use crate::protocol::{self, AddressSpace, OutputReport, RemoteError, data_layout, encode_core, id};
 use crate::transport::Transport;

@@ -52,7 +52,28 @@ pub fn is_wii_remote(vendor_id: u16, product_id: u16, product: Option<&str>) -> 
 }
 
 fn hid_error(e: HidError) -> Error {
-    Error::Hid(e.to_string())
+    Error::Hid { context: "listing devices".into(), source: Box::new(e) }
+}
+
+/// A read or write error: the remote gone (the OS says the device is no
+/// longer there) is [`Error::Disconnected`]; anything else keeps what the HID
+/// layer said.
+fn transfer_error(context: &str, e: HidError) -> Error {
+    let lower = e.to_string().to_lowercase();
+    let gone = [
+        "no such device",
+        "os error 19",
+        "os error 5",
+        "input/output error",
+        "not connected",
+        "not configured",
+        "1167",
+    ];
+    if gone.iter().any(|g| lower.contains(g)) {
+        Error::Disconnected
+    } else {
+        Error::Hid { context: context.into(), source: Box::new(e) }
+    }
 }
 
 /// Lists the connected Wii Remotes.
@@ -123,7 +144,7 @@ impl HidTransport {
 
 fn open_hid(path: &str) -> Result<HidDevice> {
     let api = HidApi::new().map_err(hid_error)?;
-    let c_path = std::ffi::CString::new(path).map_err(|_| Error::Hid(format!("invalid device path {path:?}")))?;
+    let c_path = std::ffi::CString::new(path).map_err(|_| Error::InvalidPath { path: path.to_string() })?;
     api.open_path(&c_path).map_err(|e| open_error(path, e))
 }
 
@@ -145,6 +166,8 @@ fn kernel_notices(path: &str) -> Vec<String> {
 struct Sink<'a> {
     device: &'a HidDevice,
     exact: Option<&'a mut std::fs::File>,
+    /// The HID layer's last write error.
+    failed: Option<HidError>,
 }
 
 impl ReportSink for Sink<'_> {
@@ -153,13 +176,27 @@ impl ReportSink for Sink<'_> {
             // Windows: WriteFile at the report's length.
             Some(file) => file.write(report).is_ok_and(|n| n == report.len()),
             // Elsewhere hidapi writes at the given length (hidraw, IOHIDDeviceSetReport).
-            None if !cfg!(windows) => self.device.write(report).is_ok(),
+            None if !cfg!(windows) => self.keep(self.device.write(report)),
             None => false,
         }
     }
 
     fn write_padded(&mut self, report: &[u8], len: usize) -> bool {
-        self.device.write(&padded(report, len)).is_ok()
+        let written = self.device.write(&padded(report, len));
+        self.keep(written)
+    }
+}
+
+impl Sink<'_> {
+    /// Whether a write went through; its error kept otherwise.
+    fn keep(&mut self, written: std::result::Result<usize, HidError>) -> bool {
+        match written {
+            Ok(_) => true,
+            Err(e) => {
+                self.failed = Some(e);
+                false
+            }
+        }
     }
 }
 
@@ -171,19 +208,23 @@ fn open_error(path: &str, e: HidError) -> Error {
     } else if lower.contains("no such file") || lower.contains("os error 2") {
         Error::NoDevice
     } else {
-        Error::Hid(format!("could not open {path}: {text}"))
+        Error::Hid { context: format!("opening {path}"), source: Box::new(e) }
     }
 }
 
 impl Transport for HidTransport {
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize> {
         let ms = i32::try_from(timeout.as_millis()).unwrap_or(i32::MAX);
-        self.device.read_timeout(buf, ms).map_err(|_| Error::Disconnected)
+        self.device.read_timeout(buf, ms).map_err(|e| transfer_error("reading", e))
     }
 
     fn write(&mut self, report: &[u8]) -> Result<()> {
-        let mut sink = Sink { device: &self.device, exact: self.exact.as_mut() };
-        if self.policy.write(&mut sink, report) { Ok(()) } else { Err(Error::Disconnected) }
+        let mut sink = Sink { device: &self.device, exact: self.exact.as_mut(), failed: None };
+        if self.policy.write(&mut sink, report) {
+            Ok(())
+        } else {
+            Err(sink.failed.map_or(Error::Disconnected, |e| transfer_error("writing", e)))
+        }
     }
 
     fn reopen(&mut self, wait: Duration) -> Result<()> {
@@ -220,6 +261,16 @@ mod tests {
         assert!(!is_wii_remote(0x057e, 0x0330, Some("Nintendo RVL-CNT-01-UC")));
         assert!(!is_wii_remote(0x057e, 0x0306, Some("Nintendo RVL-WBC-01")));
         assert_eq!(DeviceDescription::model(0x0330), "Nintendo RVL-CNT-01-TR");
+    }
+
+    #[test]
+    fn a_device_gone_is_a_disconnect_and_other_errors_keep_what_the_hid_layer_said() {
+        let gone = transfer_error("reading", HidError::HidApiError { message: "No such device (os error 19)".into() });
+        assert!(matches!(gone, Error::Disconnected));
+        let other =
+            transfer_error("writing", HidError::HidApiError { message: "Resource temporarily unavailable".into() });
+        assert!(matches!(&other, Error::Hid { context, .. } if context == "writing"), "{other:?}");
+        assert!(std::error::Error::source(&other).is_some_and(|s| s.to_string().contains("temporarily")));
     }
 
     #[test]
