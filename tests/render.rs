@@ -60,7 +60,8 @@ fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
     let dir = std::env::temp_dir().join(format!("chahan-render-{}", std::process::id()));
     let frame = |t: f64| {
         let out = dir.join(format!("{t}"));
-        let opts = RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240, layers: Default::default() };
+        let opts =
+            RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240, layers: Default::default(), scene: None };
         let files = render_recording(&rec, &out, &opts).unwrap();
         assert_eq!(files.len(), 1);
         let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
@@ -92,7 +93,7 @@ fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
     let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tosses.jsonl");
     let dir = std::env::temp_dir().join(format!("chahan-render-layers-{}", std::process::id()));
     let count = |layers| {
-        let opts = RenderOptions { fps: 30.0, at: Some(2.15), width: 320, height: 240, layers };
+        let opts = RenderOptions { fps: 30.0, at: Some(2.15), width: 320, height: 240, layers, scene: None };
         let files = render_recording(&rec, &dir, &opts).unwrap();
         let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
         let mut reader = decoder.read_info().unwrap();
@@ -104,5 +105,33 @@ fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
     let plain = count(chahan::viewer::layers::Layers::default());
     let all = count(chahan::viewer::layers::Layers::from_names(&["all".into()]).unwrap());
     assert!(plain < 50 && all > 2000, "blue pixels without layers {plain}, with {all}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn render_takes_a_scene_like_replay_and_refuses_a_bad_one() {
+    if let Err(e) = Offscreen::new() {
+        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
+        println!("skipped: {e}");
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("chahan-render-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/slide.jsonl");
+    let render = |scene: &str| {
+        let file = dir.join("scene.json");
+        std::fs::write(&file, scene).unwrap();
+        std::process::Command::new(env!("CARGO_BIN_EXE_chahan"))
+            .args(["render", rec.to_str().unwrap(), "--out", dir.join("frames").to_str().unwrap()])
+            .args(["--at", "5", "--width", "64", "--height", "48", "--scene", file.to_str().unwrap()])
+            .output()
+            .unwrap()
+    };
+    let ok = render(r#"{"heightfield_cells": 41, "field_layers": 43}"#);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(dir.join("frames/frame_00000.png").is_file());
+    let bad = render(r#"{"params": {"repose_deg": 95}}"#);
+    assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("repose_deg"));
     std::fs::remove_dir_all(dir).ok();
 }

@@ -183,6 +183,9 @@ pub enum Command {
         /// Debug layers to draw: voxels, labels, regions, hypersurface, all.
         #[arg(long, value_delimiter = ',')]
         layers: Vec<String>,
+        /// A scene file overriding the recording's scene.
+        #[arg(long)]
+        scene: Option<PathBuf>,
     },
     /// Print every decoded data report of a recording as JSON Lines.
     Decode {

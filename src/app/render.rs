@@ -1,6 +1,6 @@
 //! `chahan render`: a recording replayed headless, drawn offscreen to PNG frames.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
 
@@ -21,12 +21,15 @@ pub struct RenderOptions {
     pub height: u32,
     /// Debug layers to draw.
     pub layers: Layers,
+    /// A scene file overriding the recording's (as `replay --scene`).
+    pub scene: Option<PathBuf>,
 }
 
 /// Replays `path` headless and writes PNG frames into `out`; returns their paths.
 pub fn render_recording(path: &Path, out: &Path, opts: &RenderOptions) -> Result<Vec<std::path::PathBuf>> {
     let rec = crate::recording::read(path)?;
-    let prepared = Prepared::new(&rec, path, &ReplayOptions::default(), true)?;
+    let replay = ReplayOptions { scene: opts.scene.clone(), ..ReplayOptions::default() };
+    let prepared = Prepared::new(&rec, path, &replay, true)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let offscreen = Offscreen::new()?;
     let mut drawing = draw::Drawing::new(&offscreen.context);
@@ -57,11 +60,12 @@ pub fn render_recording(path: &Path, out: &Path, opts: &RenderOptions) -> Result
     Ok(written)
 }
 
-/// `chahan render FILE --out DIR`: the frames asked for, written as PNGs.
-pub fn command(file: &Path, out: &Path, fps: f64, at: Option<f64>, size: (u32, u32), layers: &[String]) -> Result<()> {
+/// `chahan render FILE --out DIR`: the frames asked for, written as PNGs
+/// (`layers`: the debug layers' names, which replace `opts.layers`).
+pub fn command(file: &Path, out: &Path, opts: RenderOptions, layers: &[String]) -> Result<()> {
     let layers = Layers::from_names(layers).map_err(super::UsageError)?;
-    let (width, height) = (size.0.max(16), size.1.max(16));
-    let frames = render_recording(file, out, &RenderOptions { fps, at, width, height, layers })?;
+    let (width, height) = (opts.width.max(16), opts.height.max(16));
+    let frames = render_recording(file, out, &RenderOptions { width, height, layers, ..opts })?;
     println!("wrote {} frame(s) into {}", frames.len(), out.display());
     Ok(())
 }
