@@ -3,12 +3,13 @@
 //! nothing hangs: the emulator's clock is virtual, so each test also checks
 //! how much emulated time the driver needed.
 
-use std::time::Duration;
-
 use wiimote::calibration::CalibrationSource;
 use wiimote::emulator::{Emulator, EmulatorConfig, Faults, motion};
 use wiimote::motion_plus::MotionPlusMode;
 use wiimote::{Config, Decoded, Decoder, Direction, Error, Event, MotionPlusState, Sample, Wiimote};
+
+mod common;
+use common::{run_until, samples, warnings};
 
 fn connect(config: EmulatorConfig) -> wiimote::Result<Wiimote<Emulator>> {
     Wiimote::connect(Emulator::new(config, motion::still()), Config::default())
@@ -16,28 +17,6 @@ fn connect(config: EmulatorConfig) -> wiimote::Result<Wiimote<Emulator>> {
 
 fn with_faults(faults: Faults) -> EmulatorConfig {
     EmulatorConfig { faults, ..EmulatorConfig::default() }
-}
-
-/// Polls until the emulated clock passes `until`, returning every event.
-fn run_until(w: &mut Wiimote<Emulator>, until: f64) -> wiimote::Result<Vec<Event>> {
-    let mut events = Vec::new();
-    while w.now() < until {
-        if let Some(e) = w.poll(Duration::from_millis(50))? {
-            events.push(e);
-        }
-    }
-    Ok(events)
-}
-
-fn samples(events: &[Event]) -> Vec<Sample> {
-    events.iter().filter_map(|e| if let Event::Sample(s) = e { Some(*s) } else { None }).collect()
-}
-
-fn warnings(events: &[Event]) -> Vec<String> {
-    events
-        .iter()
-        .filter_map(|e| if let Event::Warning { message, .. } = e { Some(message.clone()) } else { None })
-        .collect()
 }
 
 #[test]

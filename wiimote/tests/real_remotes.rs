@@ -9,7 +9,10 @@ use std::time::Duration;
 use wiimote::calibration::{AccelCalibration, CalibrationSource, MotionPlusCalibration, choose_accel_calibration};
 use wiimote::emulator::{Emulator, EmulatorConfig, Faults, RemoteModel, motion};
 use wiimote::motion_plus::{self, Frame, MotionPlusId, MotionPlusMode};
-use wiimote::{Config, Direction, Error, Event, MotionPlusState, Sample, Transport, Wiimote};
+use wiimote::{Config, Direction, Error, Event, MotionPlusState, Transport, Wiimote};
+
+mod common;
+use common::{run_until, samples, warnings};
 
 const MODELS: [RemoteModel; 2] = [RemoteModel::RvlCnt01, RemoteModel::RvlCnt01Tr];
 
@@ -76,27 +79,6 @@ impl Transport for LengthCheck {
     fn now(&self) -> f64 {
         self.inner.now()
     }
-}
-
-fn run_until<T: Transport>(w: &mut Wiimote<T>, until: f64) -> wiimote::Result<Vec<Event>> {
-    let mut events = Vec::new();
-    while w.now() < until {
-        if let Some(e) = w.poll(Duration::from_millis(50))? {
-            events.push(e);
-        }
-    }
-    Ok(events)
-}
-
-fn samples(events: &[Event]) -> Vec<Sample> {
-    events.iter().filter_map(|e| if let Event::Sample(s) = e { Some(*s) } else { None }).collect()
-}
-
-fn warnings(events: &[Event]) -> Vec<String> {
-    events
-        .iter()
-        .filter_map(|e| if let Event::Warning { message, .. } = e { Some(message.clone()) } else { None })
-        .collect()
 }
 
 fn connect(config: EmulatorConfig) -> wiimote::Result<Wiimote<Emulator>> {
