@@ -205,7 +205,9 @@ proptest! {
     ) {
         let pose = PanPose::tilted(pitch.to_radians(), roll.to_radians());
         let mut sim = Simulator::new(scene(n), 5).unwrap();
-        hold(&mut sim, pose, 1.5);
+        // avalanches run at `avalanche_speed`: a tilt just short of the
+        // repose angle comes to rest within about 2 s
+        hold(&mut sim, pose, 2.5);
         let t = sim.totals();
         prop_assert!((t.sum() - 1.2e-3).abs() <= 1e-12 * 1.2e-3, "{:?}", t);
         prop_assert!(sim.inner.heights.iter().all(|h| h.is_finite() && *h >= 0.0));

@@ -46,22 +46,23 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 84.0, 1116.0, 1, 200),
+    ("throw-out", 139.7, 1060.3, 1, 200),
     ("flip", 0.0, 1200.0, 1, 100),
-    // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 248.9, 951.1, 0, 1000),
+    // 10 g sideways at 6 Hz: the rice climbs the wall and about 40 % of it is shaken over
+    // the rim (avalanches run at `avalanche_speed`; some spilled rice is caught again)
+    ("shake", 711.6, 488.4, 0, 0),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
 /// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
 const THESIS_TRACES: [(&str, u64, usize); 6] = [
-    ("slide", 0xc7b958ec9b145da4, 1407221),
-    ("tosses", 0x5da71bb0616865f6, 939380),
-    ("throw-out", 0x64189e6a9e13de94, 634029),
-    ("flip", 0x2b386c81c6a696f7, 666780),
-    ("shake", 0x0473a0232a383c50, 703838),
-    ("spin", 0xd329e5e7a9b11dbc, 698333),
+    ("slide", 0xa8af2627aa712846, 1400743),
+    ("tosses", 0x887b5a06a4b6470f, 934219),
+    ("throw-out", 0xe9a6e19824c2e0d7, 634024),
+    ("flip", 0x912bcbf6db4c24ae, 653241),
+    ("shake", 0xa00f3f539bb3c483, 697346),
+    ("spin", 0x72bf7434f1824114, 698349),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {

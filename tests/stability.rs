@@ -46,9 +46,10 @@ fn accel(a: Vector3<f64>) -> PanPose {
 
 #[test]
 fn ten_g_and_more_sideways_throws_the_rice_over_the_wall() {
-    let sim = drive(Scene::default(), 0.25, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));
+    let sim = drive(Scene::default(), 0.5, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));
     // the force on the rice is −a, 85° from the bottom's normal: the rice
-    // runs to the −x wall and over it
+    // runs to the −x wall and over it (most of it within 0.1 s, the last
+    // crumbs as the avalanches bring them)
     let ps = &sim.particles.as_ref().unwrap().list;
     assert!(!ps.is_empty() && ps.iter().all(|p| p.position.x < -0.15), "over the −x rim");
     let sim = drive(Scene::default(), 2.0, |_| accel(Vector3::new(12.0 * GRAVITY, 0.0, 0.0)));

@@ -41,6 +41,49 @@ struct VqfCore {
     overflowed: bool,
     /// Fed a known bias, or its own estimate has converged: the long `τ_acc`.
     converged: bool,
+    /// The accelerometer readings since VQF's last accelerometer update.
+    pending: AccelMean,
+}
+
+/// Accelerometer readings averaged over [`AccelMean::every`] samples: VQF
+/// takes the accelerometer at a lower rate than the gyro
+/// ([`FusionParams::vqf_acc_period`]). The readings are averaged in VQF's
+/// almost-inertial frame (each turned by the gyro's orientation at its
+/// sample, the mean turned back by the current one), as VQF filters them:
+/// a body-frame mean would blur them while the remote turns.
+#[derive(Debug, Clone, Copy)]
+struct AccelMean {
+    every: usize,
+    samples: usize,
+    readings: usize,
+    sum: Vector3<f64>,
+}
+
+impl AccelMean {
+    /// `every` samples of `dt` per update.
+    fn new(dt: f64, p: &FusionParams) -> Self {
+        let every = (p.vqf_acc_period / dt).round().max(1.0) as usize;
+        Self { every, samples: 0, readings: 0, sum: Vector3::zeros() }
+    }
+
+    /// Takes one sample's reading (if any); the mean once `every` samples
+    /// have passed and at least one gave a reading.
+    fn take(&mut self, accel: Option<Vector3<f64>>, gyro_frame: &UnitQuaternion<f64>) -> Option<Vector3<f64>> {
+        if self.every == 1 {
+            return accel;
+        }
+        self.samples += 1;
+        if let Some(a) = accel {
+            self.sum += gyro_frame * a;
+            self.readings += 1;
+        }
+        if self.samples < self.every {
+            return None;
+        }
+        let mean = (self.readings > 0).then(|| gyro_frame.inverse_transform_vector(&(self.sum / self.readings as f64)));
+        (self.samples, self.readings, self.sum) = (0, 0, Vector3::zeros());
+        mean
+    }
 }
 
 /// One sample as VQF takes it: the raw gyro (if integrated) and the
@@ -56,18 +99,21 @@ impl VqfCore {
     /// VQF for the step `dt`; with `known`, fed a known bias, otherwise
     /// set up to find the whole bias in motion.
     fn new(dt: f64, p: &FusionParams, known: bool) -> Self {
-        let defaults = vqf_rs::Params::default();
+        let defaults = vqf_rs::Params { rest_bias_est_enabled: p.vqf_rest_bias, ..vqf_rs::Params::default() };
         let params = if known {
             vqf_rs::Params { tau_acc: p.vqf_tau_acc, ..defaults }
         } else {
             let wide = p.vqf_unknown_bias.to_degrees();
             vqf_rs::Params { tau_acc: p.vqf_unknown_tau_acc, bias_sigma_init: wide, bias_clip: wide, ..defaults }
         };
+        let pending = AccelMean::new(dt, p);
+        let acc_ts = dt * pending.every as f64;
         Self {
-            filter: Box::new(vqf_rs::VQF::new(dt, None, None, Some(params))),
+            filter: Box::new(vqf_rs::VQF::new(dt, Some(acc_ts), None, Some(params))),
             history: Vec::new(),
             overflowed: false,
             converged: known,
+            pending,
         }
     }
 
@@ -118,7 +164,9 @@ impl VqfCore {
             let w = w - bias;
             self.filter.update_gyr_with_ts([w.x, w.y, w.z], input.dt);
         }
-        if let Some(a) = input.accel {
+        let q = self.filter.quat_3d();
+        let gyro_frame = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3));
+        if let Some(a) = self.pending.take(input.accel, &gyro_frame) {
             self.filter.update_acc([a.x * GRAVITY, a.y * GRAVITY, a.z * GRAVITY]);
         }
     }

@@ -111,6 +111,21 @@ pub struct FusionParams {
     /// across the vertical (the part that tilts the estimate) is under this
     /// (rad/s). 0.3 °/s.
     pub bias_known_sigma: f64,
+    /// [`Filter::ClippedVqf`]: VQF's own rest detection and rest bias
+    /// update as well as chahan's ([`FusionParams::rest_time`]). Off by
+    /// default: both learn the same bias at the same rests (BROAD-12 with
+    /// it: 0.66° mean, 1.53° worst; without: 0.65°, 1.47°, and 3 % fewer
+    /// instructions per update).
+    pub vqf_rest_bias: bool,
+    /// [`Filter::ClippedVqf`]: VQF takes the mean accelerometer reading
+    /// over this period (s; rounded to whole samples, at least one) and the
+    /// gyro every sample. Its inclination correction low-passes the
+    /// accelerometer over seconds (`τ_acc`), so 50 Hz loses nothing and
+    /// halves the cost of its accelerometer update at the remote's 100 Hz.
+    /// 0.02 s. BROAD-12 (mean / worst): every sample 0.65° / 1.47°, 0.02 s
+    /// 0.66° / 1.48°, 0.05 s the same; averaged in the remote's frame
+    /// instead, 0.02 s gives 0.81° / 2.62°.
+    pub vqf_acc_period: f64,
 }
 
 impl Default for FusionParams {
@@ -134,6 +149,8 @@ impl Default for FusionParams {
             vqf_unknown_tau_acc: 1.0,
             vqf_unknown_bias: 10f64.to_radians(),
             bias_known_sigma: 0.3f64.to_radians(),
+            vqf_rest_bias: false,
+            vqf_acc_period: 0.02,
         }
     }
 }

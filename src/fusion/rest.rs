@@ -28,15 +28,21 @@ struct Moments {
 }
 
 impl Moments {
-    fn add(&mut self, v: Vector3<f64>, sign: f64) {
-        self.sum += v * sign;
-        self.squares += v.component_mul(&v) * sign;
+    fn add(&mut self, v: Vector3<f64>) {
+        self.sum += v;
+        self.squares += v.component_mul(&v);
+    }
+
+    fn remove(&mut self, v: Vector3<f64>) {
+        self.sum -= v;
+        self.squares -= v.component_mul(&v);
     }
 
     /// The mean and the summed per-axis variance over `n` values.
     fn mean_and_variance(&self, n: f64) -> (Vector3<f64>, f64) {
-        let mean = self.sum / n;
-        let variance = (self.squares / n - mean.component_mul(&mean)).map(|v| v.max(0.0)).sum();
+        let inv = 1.0 / n;
+        let mean = self.sum * inv;
+        let variance = (self.squares * inv - mean.component_mul(&mean)).map(|v| v.max(0.0)).sum();
         (mean, variance)
     }
 }
@@ -50,10 +56,16 @@ struct Trend {
 }
 
 impl Trend {
-    fn add(&mut self, t: f64, v: Vector3<f64>, sign: f64) {
-        self.t += t * sign;
-        self.tt += t * t * sign;
-        self.tv += v * (t * sign);
+    fn add(&mut self, t: f64, v: Vector3<f64>) {
+        self.t += t;
+        self.tt += t * t;
+        self.tv += v * t;
+    }
+
+    fn remove(&mut self, t: f64, v: Vector3<f64>) {
+        self.t -= t;
+        self.tt -= t * t;
+        self.tv -= v * t;
     }
 
     /// The slope over `n` values whose sum is `sum` (per second).
@@ -94,10 +106,16 @@ impl Window {
         self.resum();
     }
 
-    fn add(&mut self, s: &Still, sign: f64) {
-        self.gyro.add(s.gyro, sign);
-        self.accel.add(s.accel, sign);
-        self.trend.add(s.t, s.accel, sign);
+    fn add(&mut self, s: &Still) {
+        self.gyro.add(s.gyro);
+        self.accel.add(s.accel);
+        self.trend.add(s.t, s.accel);
+    }
+
+    fn remove(&mut self, s: &Still) {
+        self.gyro.remove(s.gyro);
+        self.accel.remove(s.accel);
+        self.trend.remove(s.t, s.accel);
     }
 
     fn push(&mut self, t: f64, gyro: Vector3<f64>, accel: Vector3<f64>, span: f64) {
@@ -106,11 +124,11 @@ impl Window {
         }
         let s = Still { t: t - self.epoch, gyro, accel };
         self.samples.push_back(s);
-        self.add(&s, 1.0);
+        self.add(&s);
         // the oldest sample kept is the last one at least `span` old
         while self.samples.get(1).is_some_and(|f| f.t <= s.t - span) {
             if let Some(old) = self.samples.pop_front() {
-                self.add(&old, -1.0);
+                self.remove(&old);
                 self.removed += 1;
             }
         }
@@ -127,7 +145,7 @@ impl Window {
         for s in samples {
             let s = Still { t: s.t - shift, ..s };
             self.samples.push_back(s);
-            self.add(&s, 1.0);
+            self.add(&s);
         }
     }
 
@@ -139,13 +157,14 @@ impl Window {
             return None;
         }
         let n = self.samples.len() as f64;
+        // the cheapest test first: in motion the gyro's spread ends it
         let (gyro_mean, gyro_var) = self.gyro.mean_and_variance(n);
+        if gyro_var >= p.rest_gyro * p.rest_gyro {
+            return None;
+        }
         let (_, accel_var) = self.accel.mean_and_variance(n);
-        let turn = self.trend.slope(n, self.accel.sum).norm_squared();
-        let still = gyro_var < p.rest_gyro * p.rest_gyro
-            && accel_var < p.rest_accel * p.rest_accel
-            && turn < p.rest_turn * p.rest_turn;
-        still.then_some(gyro_mean)
+        let turn = || self.trend.slope(n, self.accel.sum).norm_squared();
+        (accel_var < p.rest_accel * p.rest_accel && turn() < p.rest_turn * p.rest_turn).then_some(gyro_mean)
     }
 }
 

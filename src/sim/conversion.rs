@@ -122,7 +122,7 @@ pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield) -> Option<La
     let mut cells = Vec::new();
     let mut per_column = Vec::new();
     for (hc, col) in field.cells_below_surface(hf) {
-        let sum: f64 = col.iter().map(|&c| field.e[c]).sum();
+        let sum: f64 = col.clone().map(|c| field.e[c]).sum();
         if sum > 0.0 {
             per_column.push((sum, hf.centres[hc]));
             cells.extend(col);

@@ -23,6 +23,8 @@ pub struct Granular {
     /// The force the surface responds to, `F` low-passed over
     /// [`Params::response_time`] (`None` before the first step).
     felt: Option<Vector3<f64>>,
+    /// Repose sweeps this step may take ([`Params::avalanche_speed`]).
+    budget: f64,
 }
 
 impl Granular {
@@ -52,19 +54,20 @@ impl Granular {
             band: hf.wall_band(pan, params.wall_band),
             settled: None,
             felt: None,
+            budget: 0.0,
         })
     }
 
-    /// The sweeps the repose rule may take per step: enough for an avalanche
+    /// The sweeps the repose rule may take at once: enough for an avalanche
     /// to cross the pan a few times, so a settled state is reached on any grid.
     fn max_sweeps(hf: &Heightfield) -> usize {
         4 * hf.n + 16
     }
 
-    /// Settles the heightfield to the repose angle under `force`.
-    pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params) -> usize {
+    /// Settles the heightfield toward the repose angle under `force`, at
+    /// most `max` sweeps; returns the sweeps taken.
+    pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params, max: usize) -> usize {
         let Some(limits) = SlopeLimits::new(force, params.repose_deg.to_radians(), hf.l) else { return 0 };
-        let max = Self::max_sweeps(hf);
         let (sweeps, moved) = self.repose.settle(&mut hf.heights, &limits, params.settle_tolerance, max);
         if moved {
             hf.restore_volume();
@@ -98,14 +101,18 @@ impl Granular {
         if self.settled.as_ref().is_some_and(|(f, h)| *f == force && *h == hf.heights) {
             return Vec::new();
         }
-        let mut sweeps = self.settle(hf, force, params);
+        let allowance = params.avalanche_speed * dt / hf.l;
+        self.budget = (self.budget + allowance).min(allowance.max(1.0)).min(Self::max_sweeps(hf) as f64);
+        let max = self.budget.floor() as usize;
+        let mut sweeps = self.settle(hf, force, params, max);
         let spills = self.spill(hf, Some(force));
         if !spills.is_empty() {
             // the cells cut down at the rim leave steeper slopes behind them:
             // the rice runs after what left (and leaves next step)
-            sweeps = self.settle(hf, force, params);
+            sweeps += self.settle(hf, force, params, max - sweeps.min(max));
         }
-        if sweeps >= Self::max_sweeps(hf) || !spills.is_empty() {
+        self.budget -= sweeps as f64;
+        if sweeps >= max || !spills.is_empty() {
             // not at rest yet: the next step carries on
             self.settled = None;
             return spills;

@@ -65,18 +65,57 @@ impl Ellipsoid {
         if rx.1 < rx.0 as f64 || ry.1 < ry.0 as f64 || rz.1 < rz.0 as f64 {
             return Vec::new();
         }
+        let passes = |c: usize| (i16::from(field.labels[c]) - s_o).abs() <= 1;
+        let form = self.quadratic_form();
         let mut out = Vec::new();
         for k in rz.0..=rz.1 as usize {
             for j in ry.0..=ry.1 as usize {
-                for i in rx.0..=rx.1 as usize {
+                let Some((from, to)) = self.row_span(&form, field, j, k, (rx.0, rx.1 as usize)) else { continue };
+                for i in from..=to {
                     let c = field.index(i, j, k);
-                    if (i16::from(field.labels[c]) - s_o).abs() <= 1 && self.contains(field.centre(c)) {
+                    // the span's ends are tested exactly; between them every centre is inside
+                    let inside = (i > from + 1 && i + 1 < to) || self.contains(field.centre(c));
+                    if inside && passes(c) {
                         out.push(c);
                     }
                 }
             }
         }
         out
+    }
+
+    /// `Q = B·diag(1/a², 1/b², 1/c²)·Bᵀ`: a point `p` is inside when
+    /// `(p − O_e)ᵀ Q (p − O_e) ≤ 1`.
+    fn quadratic_form(&self) -> Matrix3<f64> {
+        let inv = Matrix3::from_diagonal(&Vector3::from(self.axes.map(|a| 1.0 / (a * a))));
+        self.basis * inv * self.basis.transpose()
+    }
+
+    /// The cells `i` of row `(j, k)` within `range` whose centres may be
+    /// inside: the solution of the quadratic along x, widened by one cell on
+    /// each side so rounding cannot leave a cell out (the ends are then tested
+    /// with [`Ellipsoid::contains`]).
+    fn row_span(
+        &self,
+        q: &Matrix3<f64>,
+        field: &ProbabilityField,
+        j: usize,
+        k: usize,
+        range: (usize, usize),
+    ) -> Option<(usize, usize)> {
+        let dy = field.origin.y + j as f64 * field.l - self.centre.y;
+        let dz = field.origin.z + k as f64 * field.l - self.centre.z;
+        let b = q[(0, 1)] * dy + q[(0, 2)] * dz;
+        let c = q[(1, 1)] * dy * dy + 2.0 * q[(1, 2)] * dy * dz + q[(2, 2)] * dz * dz - 1.0;
+        let disc = b * b - q[(0, 0)] * c;
+        if !(disc >= 0.0 && q[(0, 0)] > 0.0) {
+            return None;
+        }
+        let root = disc.sqrt();
+        let to_i = |dx: f64| (self.centre.x + dx - field.origin.x) / field.l;
+        let lo = (to_i((-b - root) / q[(0, 0)]).ceil() - 1.0).max(range.0 as f64);
+        let hi = (to_i((-b + root) / q[(0, 0)]).floor() + 1.0).min(range.1 as f64);
+        (lo <= hi).then_some((lo as usize, hi as usize))
     }
 
     /// Rotates the basis by `r` (3.18–3.20: `R(−Δθ)` keeps its world attitude).

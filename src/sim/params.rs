@@ -116,6 +116,17 @@ pub struct Params {
     /// needs time to flow. 0.05 s, about `√(2 l/g)` for a grain to slide
     /// one 1.5 cm cell under gravity; a 50 Hz buzz is felt at under a tenth.
     pub response_time: f64,
+    /// Speed (m/s) of the avalanches the repose rule makes: each step it may
+    /// sweep the surface `avalanche_speed·dt/l` times (fractions carried to
+    /// the next step), so a slope steeper than repose flows off at this
+    /// speed or faster on any grid and at any step instead of being set
+    /// straight within one step, and a step's cost no longer grows with the
+    /// square of the cell count. 2 m/s: surface flows of grains a few
+    /// centimetres deep run at 0.3–1 m/s, and a sweep moves rice at least one
+    /// cell, so this is an upper bound that still lets a pile tilted just
+    /// short of the repose angle come to rest within 2 s on every grid from
+    /// 11² to 81² (at 1 m/s some take 3 s).
+    pub avalanche_speed: f64,
 }
 
 /// Which model moves the rice inside the pan.
@@ -166,6 +177,7 @@ impl Default for Params {
             settle_tolerance: 1e-6,
             spill_speed: 0.3,
             response_time: 0.05,
+            avalanche_speed: 2.0,
         }
     }
 }
@@ -185,7 +197,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 27] = [
+        let checks: [(&'static str, f64, bool, &'static str); 28] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -223,6 +235,12 @@ impl Params {
             ),
             ("spill_speed", self.spill_speed, (0.0..=10.0).contains(&self.spill_speed), "0 to 10 m/s"),
             ("response_time", self.response_time, (0.0..=1.0).contains(&self.response_time), "0 to 1 s"),
+            (
+                "avalanche_speed",
+                self.avalanche_speed,
+                self.avalanche_speed > 0.0 && self.avalanche_speed <= 100.0,
+                "0 < avalanche_speed <= 100 m/s",
+            ),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {

@@ -8,7 +8,13 @@
 //!
 //! Each cell stores its expected volume `E = E_up·f` (3.6) directly, so
 //! `f = E/E_up` and `E_up = ΣE` (3.7). Work is limited to the bounding box of
-//! occupied cells plus the cells a hypersurface touches.
+//! occupied cells plus the cells a hypersurface touches, and a step passes
+//! over that box three times (decay, settle, rescale): the count `N_e`
+//! (3.17) and the centroid `G_E` (3.8) are kept up to date as cells change,
+//! not counted again.
+
+use std::iter::StepBy;
+use std::ops::RangeInclusive;
 
 use nalgebra::{Vector2, Vector3};
 use rand::Rng;
@@ -66,7 +72,22 @@ pub struct ProbabilityField {
     pub labels: Vec<u8>,
     /// `E_up`, kept exact: what the cells must hold.
     pub e_up: f64,
+    /// Holds every cell with `E > 0` (after a [`ProbabilityField::take`] it
+    /// may be larger than the smallest such box until the next settle).
     occupied: Option<CellBox>,
+    /// What the cells hold: `N_e`, `ΣE` and `ΣE·M`.
+    sums: Sums,
+}
+
+/// Running sums over the cells with `E > 0`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Sums {
+    /// `N_e` (3.17).
+    count: usize,
+    /// `ΣE` (equal to `E_up` but for rounding).
+    held: f64,
+    /// `ΣE·M_IJK`, for the centroid (3.8).
+    moment: Vector3<f64>,
 }
 
 /// The six conversion regions: (axis, at the high end?). Inward normals
@@ -83,7 +104,16 @@ impl ProbabilityField {
         let half = (n as f64 - 1.0) / 2.0;
         let origin = Vector3::new(-half * l, -half * l, -0.5 * l);
         let count = dims[0] * dims[1] * dims[2];
-        let mut f = Self { dims, l, origin, e: vec![0.0; count], labels: vec![0; count], e_up: 0.0, occupied: None };
+        let mut f = Self {
+            dims,
+            l,
+            origin,
+            e: vec![0.0; count],
+            labels: vec![0; count],
+            e_up: 0.0,
+            occupied: None,
+            sums: Sums::default(),
+        };
         for c in 0..count {
             f.labels[c] = label_of(pan, f.centre(c));
         }
@@ -160,29 +190,38 @@ impl ProbabilityField {
         })
     }
 
+    /// Calls `f` on each row of a box (`i` from `lo[0]` to `hi[0]`), with
+    /// the row's `j`, `k` and its cells.
+    fn rows_in(&mut self, b: CellBox, mut f: impl FnMut(usize, usize, &mut [f64])) {
+        for k in b.lo[2]..=b.hi[2] {
+            for j in b.lo[1]..=b.hi[1] {
+                let (from, to) = (self.index(b.lo[0], j, k), self.index(b.hi[0], j, k));
+                f(j, k, &mut self.e[from..=to]);
+            }
+        }
+    }
+
     /// `N_e` (3.17): cells with `E > 0`.
     pub fn occupied_count(&self) -> usize {
-        self.occupied.map_or(0, |b| self.cells_in(b).filter(|&c| self.e[c] > 0.0).count())
+        self.sums.count
     }
 
     /// The centroid `G_E` (3.8), pan frame.
     pub fn centroid(&self) -> Option<Vector3<f64>> {
-        let b = self.occupied?;
-        let (mut w, mut s) = (0.0, Vector3::zeros());
-        for c in self.cells_in(b) {
-            if self.e[c] > 0.0 {
-                w += self.e[c];
-                s += self.centre(c) * self.e[c];
-            }
-        }
-        (w > 0.0).then(|| s / w)
+        (self.occupied.is_some() && self.sums.held > 0.0).then(|| self.sums.moment / self.sums.held)
     }
 
     /// Adds `amount` to cell `c`.
     pub fn add(&mut self, c: usize, amount: f64) {
         if amount > 0.0 {
+            if self.e[c] > 0.0 {
+                self.sums.count -= 1;
+            }
             self.e[c] += amount;
             self.e_up += amount;
+            self.sums.held += amount;
+            self.sums.count += 1;
+            self.sums.moment += self.centre(c) * amount;
             self.occupied = Some(CellBox::grow(self.occupied, self.ijk(c)));
         }
     }
@@ -191,87 +230,132 @@ impl ProbabilityField {
     /// (3.16–3.17 as a rate, like the lattice model): `E ← e^{−λdt}E +
     /// (1 − e^{−λdt})·E_up/N_t` on the targets, with `λ = (N_t/N_e)/frame_time`
     /// (the thesis's per-frame density `w = E_up/N_e` over `N_t` cells).
+    ///
+    /// One pass over the box: the decay also corrects what the cells hold
+    /// to `E_up` (rounding, and what [`ProbabilityField::take`] left), the
+    /// targets (in increasing order) are added as the pass reaches them, and
+    /// the dust is flushed and the sums taken as in [`ProbabilityField::settle`].
     pub fn relax_toward(&mut self, targets: &[usize], dt: f64, frame_time: f64) {
         let (Some(occ), false) = (self.occupied, targets.is_empty()) else { return };
+        let mut sorted = Vec::new();
+        let targets = if targets.windows(2).all(|w| w[0] < w[1]) {
+            targets
+        } else {
+            sorted.extend_from_slice(targets);
+            sorted.sort_unstable();
+            sorted.dedup();
+            &sorted
+        };
         let n_e = self.occupied_count().max(1) as f64;
         let lambda_dt = ((targets.len() as f64 / n_e) * dt / frame_time).min(700.0);
         let keep = (-lambda_dt).exp();
         let each = (1.0 - keep) * self.e_up / targets.len() as f64;
-        let mut bbox = occ;
-        for &t in targets {
-            bbox = bbox.union(CellBox { lo: self.ijk(t), hi: self.ijk(t) });
-        }
-        let cells: Vec<usize> = self.cells_in(bbox).collect();
-        for &c in &cells {
-            self.e[c] *= keep;
-        }
-        for &t in targets {
-            self.e[t] += each;
-        }
-        self.settle(&cells);
+        let scale = if self.sums.held > 0.0 { keep * self.e_up / self.sums.held } else { keep };
+        let bbox = targets.iter().fold(occ, |b, &t| b.union(CellBox { lo: self.ijk(t), hi: self.ijk(t) }));
+        let mut next = targets.iter().copied().peekable();
+        self.sweep(bbox, |c, e| {
+            *e *= scale;
+            if next.next_if_eq(&c).is_some() {
+                *e += each;
+            }
+        });
     }
 
-    /// After a change over `cells`: flushes values below 1e-7 of `E_up` into
-    /// the largest cell (so `N_e`, and with it the relaxation rate, does not
-    /// count dust), rebuilds the occupied box and rescales to exactly `E_up`.
-    pub fn settle(&mut self, cells: &[usize]) {
-        let floor = self.e_up * 1e-7;
-        let mut dust = 0.0;
-        let mut largest: Option<usize> = None;
-        let mut bbox: Option<CellBox> = None;
-        for &c in cells {
-            let v = self.e[c];
-            if v <= 0.0 {
-                self.e[c] = 0.0;
-                continue;
-            }
-            if v < floor {
-                dust += v;
-                self.e[c] = 0.0;
-                continue;
-            }
-            if largest.is_none_or(|m| self.e[m] < v) {
-                largest = Some(c);
-            }
-            bbox = Some(CellBox::grow(bbox, self.ijk(c)));
-        }
-        if let Some(m) = largest {
-            self.e[m] += dust;
-        }
-        self.occupied = bbox;
+    /// After a change inside the occupied box: flushes values below 1e-7
+    /// of `E_up` into the largest cell (so `N_e`, and with it the relaxation
+    /// rate, does not count dust), shrinks the box to the cells holding
+    /// rice, sums them afresh and rescales them to hold exactly `E_up`.
+    pub fn settle(&mut self) {
+        let Some(b) = self.occupied else { return self.clear() };
+        self.sweep(b, |_, _| {});
         self.rescale();
     }
 
-    /// Rescales the cells to hold exactly `E_up`; an empty field has `E_up = 0`.
-    fn rescale(&mut self) {
-        let Some(b) = self.occupied else {
-            self.e_up = 0.0;
-            return;
-        };
-        let cells: Vec<usize> = self.cells_in(b).collect();
-        let held: f64 = cells.iter().map(|&c| self.e[c]).sum();
-        if held > 0.0 {
-            let k = self.e_up / held;
-            for c in cells {
-                self.e[c] *= k;
+    /// One pass over box `b` in increasing cell order: `update` changes
+    /// each cell (given its flat index), then values below 1e-7 of `E_up`
+    /// become dust for the largest cell, and the box and the sums are taken
+    /// afresh from what is left.
+    fn sweep(&mut self, b: CellBox, mut update: impl FnMut(usize, &mut f64)) {
+        let floor = self.e_up * 1e-7;
+        let (origin, l, dims) = (self.origin, self.l, self.dims);
+        let (mut dust, mut largest, mut bbox, mut sums) = (0.0, (0.0, 0), None::<CellBox>, Sums::default());
+        self.rows_in(b, |j, k, row| {
+            let base = (k * dims[1] + j) * dims[0] + b.lo[0];
+            let (mut held, mut along, mut count, mut first, mut last) = (0.0, 0.0, 0, usize::MAX, 0);
+            for (di, e) in row.iter_mut().enumerate() {
+                update(base + di, e);
+                let v = *e;
+                if v <= 0.0 || v < floor {
+                    dust += v.max(0.0);
+                    *e = 0.0;
+                    continue;
+                }
+                if v > largest.0 {
+                    largest = (v, base + di);
+                }
+                (held, along, count) = (held + v, along + v * di as f64, count + 1);
+                first = first.min(di);
+                last = di;
             }
-        } else {
-            self.e_up = 0.0;
-            self.occupied = None;
+            if count > 0 {
+                let start = origin + Vector3::new(b.lo[0] as f64, j as f64, k as f64) * l;
+                sums.count += count;
+                sums.held += held;
+                sums.moment += start * held + Vector3::new(along * l, 0.0, 0.0);
+                let row_box = CellBox { lo: [b.lo[0] + first, j, k], hi: [b.lo[0] + last, j, k] };
+                bbox = Some(bbox.map_or(row_box, |x| x.union(row_box)));
+            }
+        });
+        if largest.0 <= 0.0 {
+            return self.clear();
+        }
+        let c = largest.1;
+        self.e[c] += dust;
+        sums.held += dust;
+        sums.moment += self.centre(c) * dust;
+        (self.occupied, self.sums) = (bbox, sums);
+    }
+
+    /// Rescales the cells to hold exactly `E_up`.
+    fn rescale(&mut self) {
+        let Some(b) = self.occupied else { return self.clear() };
+        if self.sums.held <= 0.0 {
+            return self.clear();
+        }
+        let k = self.e_up / self.sums.held;
+        if k != 1.0 {
+            self.rows_in(b, |_, _, row| row.iter_mut().for_each(|e| *e *= k));
+            self.sums.moment *= k;
+            self.sums.held = self.e_up;
         }
     }
 
+    /// Nothing left: every cell of the box zero, `E_up = 0`.
+    fn clear(&mut self) {
+        if let Some(b) = self.occupied.take() {
+            self.rows_in(b, |_, _, row| row.fill(0.0));
+        }
+        (self.e_up, self.sums) = (0.0, Sums::default());
+    }
+
     /// Removes everything in cells `cells`, returning what they held.
+    /// The other cells keep their values (they hold `E_up` less what was
+    /// taken); the box shrinks at the next settle.
     pub fn take(&mut self, cells: &[usize]) -> f64 {
         let mut taken = 0.0;
         for &c in cells {
-            taken += std::mem::take(&mut self.e[c]);
+            let v = std::mem::take(&mut self.e[c]);
+            if v > 0.0 {
+                taken += v;
+                self.sums.count -= 1;
+                self.sums.moment -= self.centre(c) * v;
+            }
         }
         if taken > 0.0 {
             self.e_up = (self.e_up - taken).max(0.0);
-            if let Some(b) = self.occupied {
-                let all: Vec<usize> = self.cells_in(b).collect();
-                self.settle(&all);
+            self.sums.held -= taken;
+            if self.sums.count == 0 {
+                self.clear();
             }
         }
         taken
@@ -279,13 +363,9 @@ impl ProbabilityField {
 
     /// Empties the field, returning what it held.
     pub fn take_all(&mut self) -> f64 {
-        let Some(b) = self.occupied else { return 0.0 };
-        let all: Vec<usize> = self.cells_in(b).collect();
-        for c in all {
-            self.e[c] = 0.0;
-        }
-        self.occupied = None;
-        std::mem::take(&mut self.e_up)
+        let e_up = self.e_up;
+        self.clear();
+        e_up
     }
 
     /// Occupied cells of conversion region `face`.
@@ -356,17 +436,22 @@ impl ProbabilityField {
     }
 
     /// The cells of each heightfield column from the bottom up to the one
-    /// holding the surface (`n = 0..=⌊f/l⌋`, 3.101).
-    pub fn cells_below_surface(&self, hf: &Heightfield) -> Vec<(usize, Vec<usize>)> {
-        let top = self.dims[2] - 1;
-        hf.inside_cells()
-            .iter()
-            .map(|&hc| {
-                let (i, j) = self.column_of(hf, hc);
-                let k_top = (1 + (hf.heights[hc] / self.l).floor() as usize).min(top);
-                (hc, (1..=k_top).map(|k| self.index(i, j, k)).collect())
-            })
-            .collect()
+    /// holding the surface (`n = 0..=⌊f/l⌋`, 3.101), as far as they lie in
+    /// the occupied box (the others hold nothing): per column its
+    /// heightfield cell and the flat indices of those cells.
+    pub fn cells_below_surface(&self, hf: &Heightfield) -> Vec<(usize, StepBy<RangeInclusive<usize>>)> {
+        let Some(b) = self.occupied else { return Vec::new() };
+        let (top, layer) = (self.dims[2] - 1, self.dims[0] * self.dims[1]);
+        let mut out = Vec::new();
+        for &hc in hf.inside_cells() {
+            let (i, j) = self.column_of(hf, hc);
+            let k_top = (1 + (hf.heights[hc] / self.l).floor() as usize).min(top).min(b.hi[2]);
+            let k_low = b.lo[2].max(1);
+            if (b.lo[0]..=b.hi[0]).contains(&i) && (b.lo[1]..=b.hi[1]).contains(&j) && k_low <= k_top {
+                out.push((hc, (self.index(i, j, k_low)..=self.index(i, j, k_top)).step_by(layer)));
+            }
+        }
+        out
     }
 }
 

@@ -155,17 +155,18 @@ impl Simulator {
     pub fn centre_of_mass(&self) -> Option<Vector3<f64>> {
         let r = self.pose.rotation;
         let origin = self.pose.position;
-        let mut w = 0.0;
-        let mut s = Vector3::zeros();
+        // the heightfield's moment in the pan frame, turned into the world once
+        let (mut w, mut moment) = (0.0, Vector3::zeros());
         let l2 = self.inner.l * self.inner.l;
         for &c in self.inner.inside_cells() {
             let f = self.inner.heights[c];
             if f > 0.0 {
                 let m = self.inner.centres[c];
                 w += f * l2;
-                s += (r * Vector3::new(m.x, m.y, f / 2.0) + origin) * (f * l2);
+                moment += Vector3::new(m.x, m.y, f / 2.0) * (f * l2);
             }
         }
+        let mut s = if w > 0.0 { r * moment + origin * w } else { Vector3::zeros() };
         if let (Some(field), Some(g)) = (&self.field, self.field.as_ref().and_then(ProbabilityField::centroid)) {
             let v = field.e_up / self.scene.params.delta;
             w += v;
@@ -241,10 +242,7 @@ impl Simulator {
         field.write_columns(&self.inner, &heights, p.delta);
         // exactly V_c·δ moves up
         field.e_up = volume * p.delta;
-        if let Some(b) = field.occupied() {
-            let cells: Vec<usize> = field.cells_in(b).collect();
-            field.settle(&cells);
-        }
+        field.settle();
         let g = field.centroid().unwrap_or_else(Vector3::zeros);
         let ellipsoid = conversion::fit_heightfield(&self.inner, &heights, g, force, dt, p);
         self.upper = Some(UpperMotion { ellipsoid, velocity: Vector3::zeros(), prisms: Vec::new() });

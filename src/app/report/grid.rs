@@ -13,7 +13,7 @@ use super::plan::{GridPlan, root};
 use crate::recording;
 use crate::sim::Scene;
 use crate::sim::params::Model;
-use crate::stats::log_slope;
+use crate::stats::{log_slope, percentile};
 
 /// One grid of one recording under one model.
 #[derive(Debug, Clone, Serialize)]
@@ -34,8 +34,37 @@ pub struct GridPoint {
     pub end_com_z_m: f64,
     /// Spilled at the end (m³).
     pub spilled_m3: f64,
+    /// The step's cost on this grid (µs).
+    pub cost: StepCost,
     /// This is the reference grid.
     pub reference: bool,
+}
+
+/// What a step costs (µs): medians with the rice all in the pan and with
+/// some of it in the air (in the field or flying), and the p99 of the latter.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct StepCost {
+    /// Median step with all the rice in the pan (µs; 0 if none).
+    pub pan_median_us: f64,
+    /// Median step with rice in the air (µs; 0 if none).
+    pub air_median_us: f64,
+    /// 99th percentile of the steps with rice in the air (µs; 0 if none).
+    pub air_p99_us: f64,
+}
+
+impl StepCost {
+    /// From a replay's step times and its per-step "rice in the air" flags.
+    pub fn of(steps: &[f64], air: &[bool]) -> Self {
+        let split = |want: bool| -> Vec<f64> {
+            steps.iter().zip(air).filter(|(_, a)| **a == want).map(|(t, _)| t * 1e6).collect()
+        };
+        let (pan, up) = (split(false), split(true));
+        Self {
+            pan_median_us: percentile(&pan, 0.5),
+            air_median_us: percentile(&up, 0.5),
+            air_p99_us: percentile(&up, 0.99),
+        }
+    }
 }
 
 /// The observed order: slope of log(CoM RMSE) over log(cell size).
@@ -93,6 +122,7 @@ pub fn grid_table(plan: &GridPlan, tick: &mut dyn FnMut()) -> Result<GridTable> 
                     heightfield_l1: heightfield_l1(r, &reference, total),
                     end_com_z_m: r.com.last().map_or(0.0, |c| c.z),
                     spilled_m3: r.spilled,
+                    cost: StepCost::of(&r.profile.steps, &r.air),
                     reference: is_ref,
                 };
                 if !is_ref {
@@ -120,13 +150,13 @@ pub fn markdown(t: &GridTable) -> String {
     );
     let _ = writeln!(
         s,
-        "| recording | model | n | cell (cm) | CoM RMSE (cm) | heightfield L1 | CoM height at the end (cm) | spilled (cm³) |"
+        "| recording | model | n | cell (cm) | CoM RMSE (cm) | heightfield L1 | CoM height at the end (cm) | spilled (cm³) | step, rice in the pan: median (µs) | rice in the air: median / p99 (µs) |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     for p in &t.points {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.1} |",
+            "| {} | {} | {} | {:.2} | {} | {} | {:.2} | {:.1} | {:.1} | {:.0} / {:.0} |",
             p.recording,
             model_name(p.model),
             p.n,
@@ -135,6 +165,9 @@ pub fn markdown(t: &GridTable) -> String {
             if p.reference { "-".into() } else { format!("{:.3}", p.heightfield_l1) },
             p.end_com_z_m * 100.0,
             p.spilled_m3 * 1e6,
+            p.cost.pan_median_us,
+            p.cost.air_median_us,
+            p.cost.air_p99_us,
         );
     }
     let orders: Vec<String> = t

@@ -11,14 +11,23 @@ use crate::sim::{Scene, Simulator};
 
 /// One replay's measurements.
 pub struct Replayed {
+    /// The rice's centre of mass at 120 Hz (world, m).
     pub com: Vec<Vector3<f64>>,
+    /// The final heightfield (m).
     pub heights: Vec<f64>,
+    /// The heightfield's cells per side and cell size (m).
     pub grid: (usize, f64),
+    /// Spilled at the end (m³).
     pub spilled: f64,
+    /// Largest |Σ volumes − total| / total over the run.
     pub drift: f64,
+    /// Wall times of every step and fusion update.
     pub profile: Profile,
+    /// Simulated time (s).
     pub sim_seconds: f64,
+    /// At 120 Hz: time (s), inner volume (m³), centre of mass (m).
     pub rows: Vec<(f64, f64, Vector3<f64>)>,
+    /// Per step: rice in the field or in flight.
     pub air: Vec<bool>,
 }
 

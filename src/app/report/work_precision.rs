@@ -6,6 +6,7 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::flight::{Ballistic, flight};
+use super::grid::StepCost;
 use super::harness::{heightfield_l1, replay, rmse};
 use super::plan::{GRIDS, Plan, root};
 use crate::recording;
@@ -96,10 +97,7 @@ pub fn grid_runs(name: &str, plan: &Plan, tick: &mut dyn FnMut()) -> Result<(Vec
             dt_s: 1.0 / hz,
             step_median_us: percentile(&r.profile.steps, 0.5) * 1e6,
             step_p99_us: percentile(&r.profile.steps, 0.99) * 1e6,
-            air_step_median_us: percentile(
-                &r.profile.steps.iter().zip(&r.air).filter(|(_, a)| **a).map(|(t, _)| *t).collect::<Vec<_>>(),
-                0.5,
-            ) * 1e6,
+            air_step_median_us: StepCost::of(&r.profile.steps, &r.air).air_median_us,
             stages: StageMedians {
                 fusion: percentile(&r.profile.fusion, 0.5) * 1e6,
                 inner: med(&|s| s.inner),
