@@ -81,6 +81,7 @@ fn held_at_60_degrees_most_of_the_rice_leaves_within_2_s() {
         let mut sim = Simulator::new(scene(n), 1).unwrap();
         hold(&mut sim, tilt(60.0), 2.0);
         let t = sim.totals();
+        println!("{n}²: {:.0} % left the pan in 2 s", 100.0 * (1.0 - t.inner / 1.2e-3));
         assert!(t.inner < 0.5 * 1.2e-3, "{n}²: {t:?}");
         assert!(highest(&sim) <= 0.066, "{n}²");
         assert!((t.sum() - 1.2e-3).abs() < 1e-15, "{n}²");

@@ -6,7 +6,7 @@ use std::process::Command;
 
 use chahan::replay::{ReplayOptions, replay};
 
-const ALL: [&str; 6] = ["slide", "tosses", "throw-out", "flip", "shake", "spin"];
+const ALL: [&str; 7] = ["slide", "tosses", "throw-out", "flip", "shake", "spin", "chef"];
 
 fn bundled(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings").join(format!("{name}.jsonl"))
@@ -43,7 +43,7 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 
 /// (name, inner, spilled at the end in cm³, inner→upper conversions, particles made at least),
 /// under the default (granular) model.
-const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
+const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
     ("slide", 1200.0, 0.0, 0, 0),
     ("tosses", 1200.0, 0.0, 3, 0),
     ("throw-out", 139.7, 1060.3, 1, 200),
@@ -52,17 +52,20 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     // the rim (avalanches run at `avalanche_speed`; some spilled rice is caught again)
     ("shake", 711.6, 488.4, 0, 0),
     ("spin", 1200.0, 0.0, 0, 0),
+    // a chef's toss, three cycles a second for 5 s: a throw every cycle or so, nothing spilled
+    ("chef", 1200.0, 0.0, 16, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
 /// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
-const THESIS_TRACES: [(&str, u64, usize); 6] = [
+const THESIS_TRACES: [(&str, u64, usize); 7] = [
     ("slide", 0xa8af2627aa712846, 1400743),
     ("tosses", 0x887b5a06a4b6470f, 934219),
     ("throw-out", 0xe9a6e19824c2e0d7, 634024),
     ("flip", 0x912bcbf6db4c24ae, 653241),
     ("shake", 0xa00f3f539bb3c483, 697346),
     ("spin", 0x72bf7434f1824114, 698349),
+    ("chef", 0x3e8fb8e9f58b2fb5, 825439),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -293,4 +296,25 @@ fn the_state_at_a_time_is_written_as_one_json_object() {
     ]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("before that"));
     assert!(!late.exists());
+}
+
+/// A chef's toss keeps part of the rice in the air most of the time: over the
+/// tossing (from the second cycle to the last) some rice is in the air in
+/// most steps, and on average a good part of it.
+#[test]
+fn the_chefs_toss_keeps_rice_in_the_air_most_of_the_time() {
+    let t = temp("chef.trace.jsonl");
+    replay(&bundled("chef"), &ReplayOptions { trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() })
+        .unwrap();
+    let rows: Vec<serde_json::Value> =
+        std::fs::read_to_string(t).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let tossing: Vec<f64> = rows
+        .iter()
+        .filter(|r| (2.3..6.7).contains(&r["t"].as_f64().unwrap()))
+        .map(|r| r["upper"].as_f64().unwrap() + r["outer"].as_f64().unwrap())
+        .collect();
+    let in_air = tossing.iter().filter(|&&v| v > 1e-9).count() as f64 / tossing.len() as f64;
+    let mean = tossing.iter().sum::<f64>() / tossing.len() as f64 / 1.2e-3;
+    println!("rice in the air in {:.0} % of the steps, {:.0} % of it on average", in_air * 100.0, mean * 100.0);
+    assert!(in_air > 0.6 && mean > 0.3, "in the air {in_air:.2} of the time, {mean:.2} of the rice");
 }

@@ -96,8 +96,54 @@ fn spin(t: f64) -> UnitQuaternion<f64> {
     pitch_roll(10f64.to_radians() * ramp(t, 2.0, 2.5), 0.0) * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
 }
 
+/// A chef's toss (Ko & Hu, "The physics of tossing fried rice", J. R. Soc.
+/// Interface 17:20190622, 2020): cycles of [`CHEF_PERIOD`] combining a slide
+/// along the handle and a see-saw rotation about the hand, the rotation
+/// lagging the slide by [`CHEF_LAG`]. The see-saw turns the pan about an
+/// axis [`CHEF_LEVER`] behind its centre (the hand), so the pan's centre
+/// rises and falls with it; at the top of each cycle the pan falls away
+/// faster than gravity and part of the rice leaves it.
+pub mod chef {
+    /// Seconds per cycle: chefs toss about three times a second.
+    pub const CHEF_PERIOD: f64 = 0.3;
+    /// The slide's amplitude along the handle (m).
+    pub const CHEF_SLIDE: f64 = 0.02;
+    /// The see-saw's amplitude (rad): 8°.
+    pub const CHEF_ROCK: f64 = 8.0 * std::f64::consts::PI / 180.0;
+    /// The rotation's phase lag behind the slide (rad): a quarter cycle.
+    pub const CHEF_LAG: f64 = std::f64::consts::FRAC_PI_2;
+    /// From the hand (the see-saw's axis) to the pan's centre (m).
+    pub const CHEF_LEVER: f64 = 0.25;
+    /// The tossing runs from 2 s to this time (s), faded in and out over a cycle.
+    pub const CHEF_END: f64 = 7.0;
+}
+
+/// The tossing's strength at `t`: 0 at rest, 1 while tossing.
+fn chef_envelope(t: f64) -> f64 {
+    ramp(t, 2.0, 2.0 + chef::CHEF_PERIOD) - ramp(t, chef::CHEF_END - chef::CHEF_PERIOD, chef::CHEF_END)
+}
+
+/// The see-saw angle at `t` (rad; positive lowers the far side, +x).
+fn chef_rock(t: f64) -> f64 {
+    let w = std::f64::consts::TAU / chef::CHEF_PERIOD;
+    chef::CHEF_ROCK * chef_envelope(t) * (w * (t - 2.0) - chef::CHEF_LAG).sin()
+}
+
+fn chef_orientation(t: f64) -> UnitQuaternion<f64> {
+    pitch_roll(0.0, chef_rock(t))
+}
+
+fn chef_position(t: f64) -> Vector3<f64> {
+    let w = std::f64::consts::TAU / chef::CHEF_PERIOD;
+    let slide = chef::CHEF_SLIDE * chef_envelope(t) * (w * (t - 2.0)).sin();
+    // the centre turns about the hand, CHEF_LEVER behind it along −x
+    let rock = chef_rock(t);
+    let about_hand = Vector3::new(chef::CHEF_LEVER * (rock.cos() - 1.0), 0.0, -chef::CHEF_LEVER * rock.sin());
+    Vector3::new(slide, 0.0, 0.0) + about_hand
+}
+
 /// Every script.
-pub const SCRIPTS: [Script; 6] = [
+pub const SCRIPTS: [Script; 7] = [
     Script {
         name: "slide",
         seconds: 14.0,
@@ -139,6 +185,13 @@ pub const SCRIPTS: [Script; 6] = [
         about: "a fast spin, 1000 °/s about the handle's axis for 2 s: the MotionPlus fast range",
         orientation: spin,
         position: still,
+    },
+    Script {
+        name: "chef",
+        seconds: 8.0,
+        about: "a chef's toss for 5 s: a slide along the handle and a see-saw about the hand, three cycles a second, the see-saw a quarter cycle behind",
+        orientation: chef_orientation,
+        position: chef_position,
     },
 ];
 
