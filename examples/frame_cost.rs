@@ -37,7 +37,13 @@ fn main() -> anyhow::Result<()> {
             let a = k as f64 * 2.399;
             let r = 0.15 * ((k % 997) as f64 / 997.0).sqrt();
             let position = Vector3::new(r * a.cos(), r * a.sin(), 0.05 + 0.1 * ((k % 61) as f64 / 61.0));
-            snapshot.particles.push(Particle { position, velocity: Vector3::zeros(), volume: 7.2e-6, radius: 0.006 });
+            snapshot.particles.push(Particle {
+                position,
+                velocity: Vector3::zeros(),
+                volume: 7.2e-6,
+                radius: 0.006,
+                id: 0,
+            });
             k += 1;
         }
         drawing.update(&snapshot, None, Layers::default());

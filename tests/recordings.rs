@@ -45,23 +45,27 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 /// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("slide", 1200.0, 0.0, 0, 0),
-    ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 84.0, 1116.0, 1, 200),
+    // three tosses; twice the force points out of the pan for one sample just
+    // before the throw proper, so the rice leaves, lands and leaves again
+    ("tosses", 1200.0, 0.0, 5, 0),
+    // the pan's 20 cm jerk seen through the translation's pull back to rest
+    // (0.4 s) both by the rice in the pan and by the particles: 40 % falls out
+    ("throw-out", 719.2, 480.8, 1, 100),
     ("flip", 0.0, 1200.0, 1, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 248.9, 951.1, 0, 1000),
+    ("shake", 253.1, 946.9, 0, 300),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
 /// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
 const THESIS_TRACES: [(&str, u64, usize); 6] = [
-    ("slide", 0xc7b958ec9b145da4, 1407221),
-    ("tosses", 0x5da71bb0616865f6, 939380),
-    ("throw-out", 0x64189e6a9e13de94, 634029),
-    ("flip", 0x2b386c81c6a696f7, 666780),
-    ("shake", 0x0473a0232a383c50, 703838),
-    ("spin", 0xd329e5e7a9b11dbc, 698333),
+    ("slide", 0xce66374b34787a21, 1409422),
+    ("tosses", 0x152a4e016cd4e1a1, 948607),
+    ("throw-out", 0xfb0ed87dbc927b66, 622233),
+    ("flip", 0x8467a2d5c669e37b, 653162),
+    ("shake", 0x131c1ebf3b26e167, 704960),
+    ("spin", 0x118733bde680be52, 698483),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -202,7 +206,7 @@ fn the_default_job_replays_the_toss_recording() {
     let o = chahan(&[]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 3"), "{out}");
+    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 5"), "{out}");
 }
 
 #[test]

@@ -56,6 +56,7 @@ impl Motion {
             position: Vector3::zeros(),
             velocity: Vector3::new(ds(self.accel[0]), ds(self.accel[1]), ds(self.accel[2])),
             acceleration: Vector3::new(s(self.accel[0]), s(self.accel[1]), s(self.accel[2])),
+            angular_velocity: None,
         }
     }
 }

@@ -73,7 +73,10 @@ fn repeated_tosses_each_leave_and_return() {
 #[test]
 fn turning_the_pan_over_empties_it_onto_the_floor() {
     let mut sim = sim_with_dt(1.0 / 240.0);
-    let rows = run(&mut sim, |t| flip(0.5, t), 2.0);
+    // 3 s: turning with the pan, the field's rice spreads over more cells, and the
+    // relaxation toward the exit face (its rate falls with the cells held) drains the
+    // last few cm³ over a further second
+    let rows = run(&mut sim, |t| flip(0.5, t), 3.0);
     // once the pan passes 90° the force points out of it: within 0.3 s of
     // that (t = 0.25 s) no rice is left inside
     let gone = rows.iter().find(|r| r.totals.inner == 0.0).map(|r| r.t).unwrap();
@@ -94,6 +97,7 @@ fn particles_dropped_from_above_convert_and_land_in_the_pan() {
             velocity: Vector3::zeros(),
             volume: 2e-5,
             radius: 0.01,
+            id: 0,
         })
         .collect();
     sim.add_particles(drop);

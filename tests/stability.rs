@@ -6,6 +6,9 @@ mod common;
 
 use chahan::fusion::{Fusion, FusionParams};
 use chahan::pipeline::Pipeline;
+use std::collections::HashMap;
+
+use chahan::sim::contact::passes_through;
 use chahan::sim::pan::{GRAVITY, PanPose, pitch_roll};
 use chahan::sim::params::Params;
 use chahan::sim::{Scene, Simulator};
@@ -29,13 +32,31 @@ fn check(sim: &Simulator, total: f64) {
     }
 }
 
+/// Each particle's centre in the pan's frame, by id.
+fn in_pan(sim: &Simulator) -> HashMap<u64, Vector3<f64>> {
+    let pose = sim.pose();
+    let list = sim.particles.as_ref().map_or(&[][..], |ps| &ps.list[..]);
+    list.iter().map(|q| (q.id, pose.rotation.inverse_transform_vector(&(q.position - pose.position)))).collect()
+}
+
+/// No particle's centre went through the pan's bottom or a wall over the step.
+fn check_no_particle_passes_through(sim: &Simulator, before: &HashMap<u64, Vector3<f64>>) {
+    for (id, b) in in_pan(sim) {
+        if let Some(&a) = before.get(&id) {
+            assert!(!passes_through(sim.pan(), a, b), "particle {id} went through the pan: {a:?} → {b:?}");
+        }
+    }
+}
+
 fn drive(scene: Scene, seconds: f64, motion: impl Fn(f64) -> PanPose) -> Simulator {
     let total = scene.rice_volume;
     let mut sim = Simulator::new(scene, 3).unwrap();
     let dt = sim.scene().dt;
     for k in 0..(seconds / dt).round() as usize {
+        let before = in_pan(&sim);
         sim.step(&motion(k as f64 * dt));
         check(&sim, total);
+        check_no_particle_passes_through(&sim, &before);
     }
     sim
 }

@@ -7,7 +7,7 @@ use wiimote::Sample;
 use super::filter::{FilterInput, TiltFilter};
 use super::params::FusionParams;
 use super::rest::BiasLearner;
-use super::translation::Translation;
+use super::translation::{self, Translation};
 use crate::sim::pan::PanPose;
 use crate::sim::pan::{pitch_roll_of, pitch_roll_rotation};
 
@@ -18,8 +18,13 @@ pub struct FusedPose {
     pub t: f64,
     /// World up in the remote's frame (unit).
     pub up: Vector3<f64>,
-    /// The pan's pose for the simulator.
+    /// The pan's pose for the simulator, its translation integrated at the
+    /// samples' rate (the pipeline integrates its own at the steps' rate from
+    /// [`FusedPose::measured`]).
     pub pose: PanPose,
+    /// The linear acceleration the accelerometer read (world, gravity
+    /// removed, m/s²), before the translation's pull back to rest.
+    pub measured: Vector3<f64>,
 }
 
 impl FusedPose {
@@ -44,6 +49,8 @@ pub struct Fusion {
     translation: Translation,
     last_t: Option<f64>,
     last_gyro: Option<Vector3<f64>>,
+    last_rotation: Option<UnitQuaternion<f64>>,
+    angular_velocity: Option<Vector3<f64>>,
     last: Option<FusedPose>,
     rejected: u64,
 }
@@ -58,6 +65,8 @@ impl Fusion {
             translation: Translation::default(),
             last_t: None,
             last_gyro: None,
+            last_rotation: None,
+            angular_velocity: None,
             last: None,
             rejected: 0,
         }
@@ -89,6 +98,11 @@ impl Fusion {
     /// The orientation, remote → world.
     pub fn orientation(&self) -> UnitQuaternion<f64> {
         self.filter.orientation()
+    }
+
+    /// The fusion's settings.
+    pub fn params(&self) -> &FusionParams {
+        &self.params
     }
 
     /// Sets the current position as the pan's rest position.
@@ -130,13 +144,30 @@ impl Fusion {
         let m = r.matrix();
         let up = Vector3::new(m[(2, 0)], m[(2, 1)], m[(2, 2)]);
         let rotation = pitch_roll_rotation(up);
-        self.translation.update(dt, accel, &r, &self.params);
+        let measured = translation::measured(accel, &r);
+        self.translation.advance(dt, measured, &self.params);
+        let angular_velocity = self.tilt_velocity(rotation, dt);
         let tr = &self.translation;
-        FusedPose {
-            t,
-            up,
-            pose: PanPose { rotation, position: tr.position, velocity: tr.velocity, acceleration: tr.acceleration },
+        let pose = PanPose {
+            rotation,
+            position: tr.position,
+            velocity: tr.velocity,
+            acceleration: tr.acceleration,
+            angular_velocity,
+        };
+        FusedPose { t, up, pose, measured }
+    }
+
+    /// The pan's angular velocity (world, rad/s) from this sample's
+    /// yaw-free rotation and the last one over the samples' own interval, so
+    /// it does not depend on how often the simulator steps between them. A
+    /// sample with no time since the last keeps the last rate.
+    fn tilt_velocity(&mut self, rotation: UnitQuaternion<f64>, dt: f64) -> Option<Vector3<f64>> {
+        if let Some(last) = self.last_rotation.filter(|_| dt > 0.0) {
+            self.angular_velocity = Some((rotation * last.inverse()).scaled_axis() / dt);
         }
+        self.last_rotation = Some(rotation);
+        self.angular_velocity.or(Some(Vector3::zeros()))
     }
 }
 
@@ -209,7 +240,8 @@ mod tests {
                 out = f.update(&sample(k as f64 * dt, [0.5, 0.0, 1.0], Some([0.0; 3])));
             }
             let pose = out.unwrap().pose;
-            let bound = 0.5 * GRAVITY * tau * tau * 1.01;
+            // the rest point of a held push is u·τ²; the implicit step overshoots it by under 10 %
+            let bound = 0.5 * GRAVITY * tau * tau * 1.1;
             assert!(pose.position.norm() <= bound + 1e-12, "tau {tau}: {:?}", pose.position);
             assert!(pose.velocity.iter().chain(pose.position.iter()).all(|v| v.is_finite()));
         }

@@ -31,4 +31,5 @@ pub use filter::{FilterInput, TiltFilter};
 pub use fuse::{FusedPose, Fusion};
 pub use madgwick::MadgwickReference;
 pub use params::{Filter, FusionParams, MADGWICK_BETA, REFERENCE_ZERO_RATE_S};
+pub use translation::Translation;
 pub use vqf::VqfReference;

@@ -7,8 +7,9 @@ use serde::Serialize;
 use wiimote::Sample;
 
 use super::trace::TraceRow;
-use crate::fusion::{FusedPose, Fusion, FusionParams};
+use crate::fusion::{FusedPose, Fusion, FusionParams, Translation};
 use crate::scene::SceneFile;
+use crate::sim::pan::PanPose;
 use crate::sim::{ConversionCounts, SceneError, Simulator, StageTimes, Totals};
 
 /// Wall times measured around each step and fusion update, when profiling
@@ -54,6 +55,10 @@ pub struct Pipeline {
     t0: Option<f64>,
     last_t: Option<f64>,
     pose: Option<FusedPose>,
+    /// The pan's translation integrated step by step from the latest
+    /// sample's measured acceleration (held until the next sample): one
+    /// kinematic state at the simulator's own steps.
+    motion: Translation,
     summary: Summary,
     profile: Option<Profile>,
     /// Home held in the last sample (a press resets the rest position).
@@ -69,6 +74,7 @@ impl Pipeline {
             t0: None,
             last_t: None,
             pose: None,
+            motion: Translation::default(),
             summary: Summary::default(),
             profile: None,
             home: false,
@@ -125,6 +131,7 @@ impl Pipeline {
         if home && !self.home {
             // the remote's Home button: the pan's position now is its rest position
             self.fusion.reset_position();
+            self.motion.reset();
         }
         self.home = home;
         let shifted = Sample { t, ..*s };
@@ -147,7 +154,7 @@ impl Pipeline {
         if next >= sample_t - t0 {
             return false;
         }
-        self.step_sim(&pose, on_step);
+        self.step_sim(pose, on_step);
         true
     }
 
@@ -173,31 +180,42 @@ impl Pipeline {
             if next > t || (!inclusive && next == t) {
                 break;
             }
-            self.step_sim(&pose, on_step);
+            self.step_sim(pose, on_step);
         }
     }
 
-    /// One simulator step at `pose` (timed when profiling), then its row.
-    fn step_sim(&mut self, pose: &FusedPose, on_step: &mut dyn FnMut(&TraceRow)) {
+    /// One simulator step at the fused `pose`: its rotation as the latest
+    /// sample gave it, its translation advanced over the step from that
+    /// sample's measured acceleration (timed when profiling); then its row.
+    fn step_sim(&mut self, fused: FusedPose, on_step: &mut dyn FnMut(&TraceRow)) {
+        let pose = self.step_pose(&fused);
         let start = self.profile.as_ref().map(|_| Instant::now());
-        self.sim.step(&pose.pose);
+        self.sim.step(&pose);
         if let (Some(p), Some(start)) = (self.profile.as_mut(), start) {
             p.steps.push(start.elapsed().as_secs_f64());
             p.stages.push(self.sim.stage_times().unwrap_or_default());
         }
-        on_step(&self.row(pose));
+        on_step(&self.row(&fused, &pose));
     }
 
-    fn row(&self, pose: &FusedPose) -> TraceRow {
+    /// The pose of the next step: `motion` advanced by one step.
+    fn step_pose(&mut self, fused: &FusedPose) -> PanPose {
+        let dt = self.sim.scene().dt;
+        self.motion.advance(dt, fused.measured, self.fusion.params());
+        let m = &self.motion;
+        PanPose { position: m.position, velocity: m.velocity, acceleration: m.acceleration, ..fused.pose }
+    }
+
+    fn row(&self, fused: &FusedPose, pose: &PanPose) -> TraceRow {
         let totals = self.sim.totals();
         let v = |x: Vector3<f64>| [x.x, x.y, x.z];
         TraceRow {
             t: self.sim.time(),
-            up: v(pose.up),
-            pitch: pose.pitch(),
-            roll: pose.roll(),
-            pos: v(pose.pose.position),
-            acc: v(pose.pose.acceleration),
+            up: v(fused.up),
+            pitch: fused.pitch(),
+            roll: fused.roll(),
+            pos: v(pose.position),
+            acc: v(pose.acceleration),
             inner: totals.inner,
             upper: totals.upper,
             outer: totals.outer,

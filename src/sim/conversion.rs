@@ -135,14 +135,49 @@ pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield) -> Option<La
     (taken > 0.0).then_some(Landing { taken, centre, spread })
 }
 
-/// The particles one conversion region emits (3.84): volumes summing to
-/// `taken/δ`, a random count of 1 to `max_particles_per_region`, each at a
-/// random occupied cell's centre (field frame), with a constant radius.
-pub fn split_region(taken: f64, cells: &[Vector3<f64>], rng: &mut impl Rng, p: &Params) -> Vec<(Vector3<f64>, f64)> {
-    if cells.is_empty() || taken.is_nan() || taken <= 0.0 {
+/// How many particles one conversion region makes per frame (3.84): 1 to
+/// `max_particles_per_region`, drawn at random. Drawn for frame `frame`
+/// (of [`Params::frame_time`]) of region `face` from a generator seeded by
+/// the run's seed and both, so every step size sees the same draws.
+pub fn particles_in_frame(seed: u64, face: usize, frame: u64, p: &Params) -> u32 {
+    use rand::SeedableRng;
+    let key = seed ^ (face as u64 + 1).wrapping_mul(0xA24B_AED4_963E_E407) ^ frame.wrapping_mul(0x9FB2_1C65_1E98_DF25);
+    rand_chacha::ChaCha8Rng::seed_from_u64(key).random_range(1..=p.max_particles_per_region)
+}
+
+/// How many particles region `face` makes over the step `t0 → t0 + dt`
+/// (3.84, the thesis's per-frame count as a rate): the frames' draws
+/// ([`particles_in_frame`]) weighted by how much of each frame the step
+/// covers, plus `carry`, the fraction the region's earlier steps left over
+/// (updated), rounded down. So the particles per simulated second do not
+/// depend on the step, and at `dt = frame_time` it is the thesis's count.
+pub fn particles_this_step(seed: u64, face: usize, t0: f64, dt: f64, carry: &mut f64, p: &Params) -> usize {
+    let (a, b) = (t0 / p.frame_time, (t0 + dt) / p.frame_time);
+    let mut x = *carry;
+    let mut k = a.floor();
+    while k < b {
+        let overlap = (b.min(k + 1.0) - a.max(k)).max(0.0);
+        x += f64::from(particles_in_frame(seed, face, k as u64, p)) * overlap;
+        k += 1.0;
+    }
+    let whole = (x + 1e-9).floor().max(0.0);
+    *carry = (x - whole).max(0.0);
+    whole as usize
+}
+
+/// The `count` particles one conversion region emits (3.84): volumes
+/// summing to `taken/δ`, each at a random occupied cell's centre (field
+/// frame), with a constant radius.
+pub fn split_region(
+    taken: f64,
+    cells: &[Vector3<f64>],
+    count: usize,
+    rng: &mut impl Rng,
+    p: &Params,
+) -> Vec<(Vector3<f64>, f64)> {
+    if cells.is_empty() || count == 0 || taken.is_nan() || taken <= 0.0 {
         return Vec::new();
     }
-    let count = rng.random_range(1..=p.max_particles_per_region) as usize;
     let volume = taken / p.delta / count as f64;
     (0..count).map(|_| (cells[rng.random_range(0..cells.len())], volume)).collect()
 }
@@ -156,7 +191,7 @@ pub fn to_world(
     pose: (&Matrix3<f64>, Vector3<f64>),
 ) -> Particle {
     let (r, origin) = pose;
-    Particle { position: r * pos_field + origin, velocity: velocity_world, volume, radius }
+    Particle { position: r * pos_field + origin, velocity: velocity_world, volume, radius, id: 0 }
 }
 
 #[cfg(test)]
@@ -241,10 +276,26 @@ mod tests {
         use rand::SeedableRng;
         let p = Params::default();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for _ in 0..100 {
-            let parts = split_region(3e-5, &[Vector3::zeros(), Vector3::x()], &mut rng, &p);
+        for k in 0..100 {
+            let count = particles_in_frame(3, 0, k, &p) as usize;
+            let parts = split_region(3e-5, &[Vector3::zeros(), Vector3::x()], count, &mut rng, &p);
             assert!((1..=12).contains(&parts.len()));
             assert!((parts.iter().map(|p| p.1).sum::<f64>() - 3e-5).abs() < 1e-18);
+        }
+    }
+
+    #[test]
+    fn particles_per_simulated_second_do_not_depend_on_the_step() {
+        let p = Params::default();
+        let made = |dt: f64| {
+            let mut carry = 0.0;
+            let steps = (2.0 / dt).round() as usize;
+            (0..steps).map(|k| particles_this_step(5, 2, k as f64 * dt, dt, &mut carry, &p)).sum::<usize>()
+        };
+        let frames: usize = (0..600).map(|k| particles_in_frame(5, 2, k, &p) as usize).sum();
+        assert_eq!(made(p.frame_time), frames);
+        for dt in [1.0 / 120.0, 1.0 / 240.0, 1.0 / 960.0, 1.0 / 100.0] {
+            assert!((made(dt) as f64 - frames as f64).abs() <= 1.0, "dt {dt}: {} vs {frames}", made(dt));
         }
     }
 }

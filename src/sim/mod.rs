@@ -10,6 +10,7 @@
 //! thesis is silent or this code differs, the doc comment says so.
 
 pub mod conversion;
+pub mod contact;
 pub mod convex_hull;
 mod counters;
 pub mod granular;

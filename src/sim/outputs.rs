@@ -54,6 +54,9 @@ pub struct StepInfo {
     pub inner: heightfield::InnerStep,
     /// The pose was not finite and the last good one was held.
     pub pose_rejected: bool,
+    /// The volume that left the field through its conversion regions (m³):
+    /// made into particles, or spilled without an outer region.
+    pub emitted: f64,
 }
 
 /// What the viewer draws: built on request, never every step.

@@ -139,8 +139,14 @@ pub struct PanPose {
     pub position: Vector3<f64>,
     /// Velocity of the pan centre (m/s).
     pub velocity: Vector3<f64>,
-    /// Acceleration of the pan centre, gravity excluded (m/s²).
+    /// Acceleration of the pan centre, gravity excluded (m/s²), over the
+    /// step that ends at this pose: `velocity` changed by `acceleration·dt`.
     pub acceleration: Vector3<f64>,
+    /// Angular velocity of the pan (world, rad/s), as the samples measured
+    /// it; `None`: the simulator takes the rotation's change over its step
+    /// (right for a pose given anew at every step, not for one held).
+    #[serde(default)]
+    pub angular_velocity: Option<Vector3<f64>>,
 }
 
 impl Default for PanPose {
@@ -150,6 +156,7 @@ impl Default for PanPose {
             position: Vector3::zeros(),
             velocity: Vector3::zeros(),
             acceleration: Vector3::zeros(),
+            angular_velocity: None,
         }
     }
 }
@@ -164,6 +171,7 @@ impl PanPose {
     pub fn is_finite(&self) -> bool {
         self.rotation.coords.iter().chain(self.position.iter()).chain(self.velocity.iter()).all(|v| v.is_finite())
             && self.acceleration.iter().all(|v| v.is_finite())
+            && self.angular_velocity.is_none_or(|w| w.iter().all(|v| v.is_finite()))
     }
 }
 

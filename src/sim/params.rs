@@ -111,6 +111,12 @@ pub struct Params {
     /// the wall, on top of the pan's own velocity. 0.3 m/s: a grain sliding
     /// a few centimetres down a 60° slope.
     pub spill_speed: f64,
+    /// Smallest volume (m³) a conversion region makes a particle of, in the
+    /// granular model: rice trickling into a region waits there until a
+    /// clump's worth has gathered (or it is the field's last rice), so a
+    /// trickle makes as many particles per second at any step. 0.6 cm³: the
+    /// outer particle of the thesis's table 4.2.
+    pub min_clump_volume: f64,
     /// Time constant (s) of the rice surface's response to the force: the
     /// repose and rim rules see the force low-passed over this time, as rice
     /// needs time to flow. 0.05 s, about `√(2 l/g)` for a grain to slide
@@ -165,6 +171,7 @@ impl Default for Params {
             wall_band: 0.0155,
             settle_tolerance: 1e-6,
             spill_speed: 0.3,
+            min_clump_volume: 0.6e-6,
             response_time: 0.05,
         }
     }
@@ -185,7 +192,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 27] = [
+        let checks: [(&'static str, f64, bool, &'static str); 28] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -222,6 +229,7 @@ impl Params {
                 "0 < settle_tolerance <= 1e-3 m",
             ),
             ("spill_speed", self.spill_speed, (0.0..=10.0).contains(&self.spill_speed), "0 to 10 m/s"),
+            ("min_clump_volume", self.min_clump_volume, (0.0..=1e-4).contains(&self.min_clump_volume), "0 to 1e-4 m³"),
             ("response_time", self.response_time, (0.0..=1.0).contains(&self.response_time), "0 to 1 s"),
         ];
         for (name, value, ok, range) in checks {

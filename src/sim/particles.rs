@@ -20,6 +20,9 @@ pub struct Particle {
     pub volume: f64,
     /// Radius `r_Q` of the clump (m).
     pub radius: f64,
+    /// A number [`Particles::add`] gives each particle, distinct within a
+    /// run (0 until it is added), so a particle can be followed step to step.
+    pub id: u64,
 }
 
 /// The outer particles.
@@ -27,9 +30,23 @@ pub struct Particle {
 pub struct Particles {
     /// Those in flight.
     pub list: Vec<Particle>,
+    /// The last id given.
+    last_id: u64,
 }
 
 impl Particles {
+    /// The last id given (0 before the first particle).
+    pub fn last_id(&self) -> u64 {
+        self.last_id
+    }
+
+    /// Adds a particle in flight with the next id.
+    pub fn add(&mut self, mut q: Particle) {
+        self.last_id += 1;
+        q.id = self.last_id;
+        self.list.push(q);
+    }
+
     /// Volume in flight.
     pub fn volume(&self) -> f64 {
         self.list.iter().map(|p| p.volume).sum()
@@ -38,11 +55,20 @@ impl Particles {
     /// Free fall over `dt` (exact for constant gravity); returns the volume
     /// that fell below `floor_z` and left play.
     pub fn step(&mut self, dt: f64, floor_z: f64) -> f64 {
+        self.step_with(dt, floor_z, &mut |_, _| {})
+    }
+
+    /// [`Particles::step`], with `meet` called for each particle after its
+    /// fall with its position before (to resolve a contact, see
+    /// [`contact`](super::contact)).
+    pub fn step_with(&mut self, dt: f64, floor_z: f64, meet: &mut dyn FnMut(Vector3<f64>, &mut Particle)) -> f64 {
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
         let mut spilled = 0.0;
         self.list.retain_mut(|p| {
+            let before = p.position;
             p.position += p.velocity * dt + g * (0.5 * dt * dt);
             p.velocity += g * dt;
+            meet(before, p);
             if p.position.z < floor_z {
                 spilled += p.volume;
                 false
@@ -67,6 +93,7 @@ mod tests {
                 velocity: Vector3::new(1.0, 0.0, 3.0),
                 volume: 1e-6,
                 radius: 0.01,
+                id: 0,
             });
             let steps = (0.3 / dt).round() as usize;
             for _ in 0..steps {
@@ -87,8 +114,15 @@ mod tests {
             velocity: Vector3::new(0.0, 0.0, -1.0),
             volume: 2e-6,
             radius: 0.01,
+            id: 1,
         });
-        ps.list.push(Particle { position: Vector3::zeros(), velocity: Vector3::zeros(), volume: 1e-6, radius: 0.01 });
+        ps.list.push(Particle {
+            position: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            volume: 1e-6,
+            radius: 0.01,
+            id: 2,
+        });
         let s = ps.step(0.05, -0.8);
         assert_eq!(s, 2e-6);
         assert_eq!(ps.list.len(), 1);

@@ -10,7 +10,7 @@
 //! `f = E/E_up` and `E_up = ΣE` (3.7). Work is limited to the bounding box of
 //! occupied cells plus the cells a hypersurface touches.
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::Rng;
 
 use super::heightfield::Heightfield;
@@ -188,25 +188,45 @@ impl ProbabilityField {
     }
 
     /// Relaxes the field toward a uniform density over `targets` for `dt`
-    /// (3.16–3.17 as a rate, like the lattice model): `E ← e^{−λdt}E +
-    /// (1 − e^{−λdt})·E_up/N_t` on the targets, with `λ = (N_t/N_e)/frame_time`
+    /// (3.16–3.17 as a rate, like the lattice model): `dE/dt = λ(E_up/N_t − E)`
+    /// on the targets and `−λE` elsewhere, with `λ = (N_t/N_e)/frame_time`
     /// (the thesis's per-frame density `w = E_up/N_e` over `N_t` cells).
-    pub fn relax_toward(&mut self, targets: &[usize], dt: f64, frame_time: f64) {
+    ///
+    /// Targets in a conversion region are sinks: what reaches them leaves
+    /// the group's motion (3.84) and waits there, neither relaxed nor decayed,
+    /// until it is emitted. Solved exactly over `dt`: with `N_s` sinks the
+    /// moving rice `E_0` decays at `μ = λ N_s/N_t`, the sinks gain
+    /// `E_0 (1 − e^{−μdt})/N_s` each, the other targets
+    /// `E_0 (e^{−μdt} − e^{−λdt})/(N_t − N_s)`, and everything else keeps
+    /// `e^{−λdt}` of itself. (Relaxing and then taking the sinks' content, a
+    /// split of the two, drains too slowly by a factor up to `(1−e^{−λdt})/(λdt)`:
+    /// a third as much rice left the field per second at 1/120 s as at 1/960 s.)
+    /// Without sinks (`drain` false: the thesis's order, relax then emit what
+    /// the regions hold) it is `E ← e^{−λdt}E + (1 − e^{−λdt})·E_up/N_t` on the targets.
+    pub fn relax_toward(&mut self, targets: &[usize], dt: f64, frame_time: f64, drain: bool) {
         let (Some(occ), false) = (self.occupied, targets.is_empty()) else { return };
         let n_e = self.occupied_count().max(1) as f64;
-        let lambda_dt = ((targets.len() as f64 / n_e) * dt / frame_time).min(700.0);
+        let n_t = targets.len() as f64;
+        let lambda_dt = ((n_t / n_e) * dt / frame_time).min(700.0);
+        let sinks: Vec<bool> = targets.iter().map(|&t| drain && self.region_of(t).is_some()).collect();
+        let n_s = sinks.iter().filter(|&&s| s).count() as f64;
+        let held: f64 = targets.iter().zip(&sinks).filter(|p| *p.1).map(|(&t, _)| self.e[t]).sum();
+        let moving = (self.e_up - held).max(0.0);
         let keep = (-lambda_dt).exp();
-        let each = (1.0 - keep) * self.e_up / targets.len() as f64;
+        let keep_moving = (-lambda_dt * n_s / n_t).exp();
         let mut bbox = occ;
         for &t in targets {
             bbox = bbox.union(CellBox { lo: self.ijk(t), hi: self.ijk(t) });
         }
         let cells: Vec<usize> = self.cells_in(bbox).collect();
+        let waiting: Vec<f64> = targets.iter().zip(&sinks).map(|(&t, &s)| if s { self.e[t] } else { 0.0 }).collect();
         for &c in &cells {
             self.e[c] *= keep;
         }
-        for &t in targets {
-            self.e[t] += each;
+        let to_target = if n_t > n_s { moving * (keep_moving - keep) / (n_t - n_s) } else { 0.0 };
+        let to_sink = if n_s > 0.0 { moving * (1.0 - keep_moving) / n_s } else { 0.0 };
+        for ((&t, &s), w) in targets.iter().zip(&sinks).zip(waiting) {
+            self.e[t] = if s { w + to_sink } else { self.e[t] + to_target };
         }
         self.settle(&cells);
     }
@@ -259,6 +279,73 @@ impl ProbabilityField {
             self.e_up = 0.0;
             self.occupied = None;
         }
+    }
+
+    /// Moves the contents as rice fixed in the world appears in a pan that
+    /// turned about its origin: each cell's expectation goes to where
+    /// `r = R(−Δθ)` takes its centre, shared trilinearly among the eight
+    /// cells around that point (which keeps the centroid exactly where `r`
+    /// takes it, and the total), among those the no-crossing rule (3.26)
+    /// lets it reach from its own cell's label: the pan that turns into the
+    /// rice pushes it, rather than the rice going through the bottom or a
+    /// wall. What would leave the field goes to its outermost cells, the
+    /// conversion regions, and leaves from there. Not in the thesis, whose
+    /// field turns with the pan (3.21).
+    pub fn rotate_contents(&mut self, r: &Matrix3<f64>) {
+        let Some(b) = self.occupied else { return };
+        let held: Vec<usize> = self.cells_in(b).filter(|&c| self.e[c] > 0.0).collect();
+        let moved: Vec<(usize, Vector3<f64>, f64)> =
+            held.into_iter().map(|c| (c, r * self.centre(c), std::mem::take(&mut self.e[c]))).collect();
+        let mut bbox: Option<CellBox> = None;
+        for (from, at, amount) in moved {
+            let s = i16::from(self.labels[from]);
+            let corners = self.trilinear(at).map(|(ijk, w)| {
+                let c = self.index(ijk[0], ijk[1], ijk[2]);
+                (c, ijk, if (i16::from(self.labels[c]) - s).abs() <= 1 { w } else { 0.0 })
+            });
+            let reach: f64 = corners.iter().map(|c| c.2).sum();
+            if reach <= 0.0 {
+                self.e[from] += amount;
+                bbox = Some(CellBox::grow(bbox, self.ijk(from)));
+                continue;
+            }
+            for (c, ijk, w) in corners.into_iter().filter(|c| c.2 > 0.0) {
+                self.e[c] += amount * w / reach;
+                bbox = Some(CellBox::grow(bbox, ijk));
+            }
+        }
+        self.occupied = bbox;
+        if let Some(b) = bbox {
+            let cells: Vec<usize> = self.cells_in(b).collect();
+            self.settle(&cells);
+        }
+    }
+
+    /// The eight cells around `p` (pan frame) with their trilinear weights,
+    /// the indices clamped to the field.
+    fn trilinear(&self, p: Vector3<f64>) -> [([usize; 3], f64); 8] {
+        let rel = (p - self.origin) / self.l;
+        let mut base = [0usize; 3];
+        let mut frac = [0.0; 3];
+        for a in 0..3 {
+            let top = self.dims[a] as f64 - 1.0;
+            let x = rel[a].clamp(0.0, top);
+            let lo = x.floor().min((top - 1.0).max(0.0));
+            base[a] = lo as usize;
+            frac[a] = (x - lo).min(1.0);
+        }
+        std::array::from_fn(|corner| {
+            let mut ijk = base;
+            let mut w = 1.0;
+            for a in 0..3 {
+                let high = corner >> a & 1 == 1;
+                if high {
+                    ijk[a] = (base[a] + 1).min(self.dims[a] - 1);
+                }
+                w *= if high { frac[a] } else { 1.0 - frac[a] };
+            }
+            (ijk, w)
+        })
     }
 
     /// Removes everything in cells `cells`, returning what they held.
@@ -450,13 +537,27 @@ mod tests {
     }
 
     #[test]
+    fn turning_the_contents_moves_their_centroid_with_the_turn() {
+        let (_, _, mut f) = field();
+        for (i, j, k) in [(10, 10, 5), (11, 10, 5), (10, 12, 6), (9, 9, 4)] {
+            let c = f.index(i, j, k);
+            f.add(c, 1e-6 * (i + j) as f64);
+        }
+        let before = f.centroid().unwrap();
+        let r = *nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.3).matrix();
+        f.rotate_contents(&r);
+        assert!((f.centroid().unwrap() - r * before).norm() < 1e-12);
+        assert!((f.e.iter().sum::<f64>() - f.e_up).abs() < 1e-18);
+    }
+
+    #[test]
     fn relaxing_moves_mass_and_conserves_it() {
         let (_, _, mut f) = field();
         let a = f.index(5, 5, 5);
         let b = f.index(10, 10, 10);
         f.add(a, 1e-4);
         for _ in 0..200 {
-            f.relax_toward(&[b], 1.0 / 240.0, 1.0 / 300.0);
+            f.relax_toward(&[b], 1.0 / 240.0, 1.0 / 300.0, false);
         }
         assert!((f.e_up - 1e-4).abs() < 1e-20);
         assert!(f.e[b] > 0.999e-4);

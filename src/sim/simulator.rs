@@ -1,8 +1,8 @@
 //! The simulator: its state and [`Simulator::step`], the thesis's
 //! algorithm stage by stage.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use rand::SeedableRng;
+use nalgebra::{Matrix3, Vector3};
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::counters::{Counters, Stage, StageTimes};
@@ -15,7 +15,12 @@ use super::particles::{Particle, Particles};
 use super::probability_field::ProbabilityField;
 use super::rim::Spill;
 use super::scene::{Scene, SceneError};
-use super::{conversion, hypersurface, probability_field};
+use super::{contact, conversion, hypersurface, probability_field};
+
+/// A turn of the pan between two steps smaller than this (rad) leaves the
+/// field's contents where they are: a pose held between samples repeats
+/// exactly, and no rounding residue is worth resampling the field for.
+const MIN_TURN: f64 = 1e-9;
 
 /// The upper group's motion state.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +60,10 @@ pub struct Simulator {
     seed: u64,
     steps: u64,
     pose: PanPose,
-    last_rotation: Option<UnitQuaternion<f64>>,
+    last_pose: Option<PanPose>,
+    last_info: StepInfo,
+    /// Per conversion region, the fraction of a particle its last steps left over.
+    emission_carry: [f64; 6],
     counts: ConversionCounts,
     counters: Counters,
     rejected_poses: u64,
@@ -84,7 +92,9 @@ impl Simulator {
             seed,
             steps: 0,
             pose: PanPose::default(),
-            last_rotation: None,
+            last_pose: None,
+            last_info: StepInfo::default(),
+            emission_carry: [0.0; 6],
             counts: ConversionCounts::default(),
             counters: Counters::default(),
             rejected_poses: 0,
@@ -136,8 +146,18 @@ impl Simulator {
     /// Adds outer particles (a scene or test dropping rice from above).
     pub fn add_particles(&mut self, list: impl IntoIterator<Item = Particle>) {
         if let Some(ps) = self.particles.as_mut() {
-            ps.list.extend(list);
+            list.into_iter().for_each(|q| ps.add(q));
         }
+    }
+
+    /// The pan's pose at the last step.
+    pub fn pose(&self) -> &PanPose {
+        &self.pose
+    }
+
+    /// What the last step did.
+    pub fn last_step(&self) -> StepInfo {
+        self.last_info
     }
 
     /// Volumes per region.
@@ -188,15 +208,15 @@ impl Simulator {
             self.pose = *pose;
         }
         let pose = self.pose;
+        let last = self.last_pose.unwrap_or(pose);
         let dt = self.scene.dt;
         let force = pan::force_in_pan(&pose);
         // R(−Δθ): a vector fixed in the world, from the last pan frame to this one.
-        let counter_rotation = match self.last_rotation {
-            Some(last) => (pose.rotation.inverse() * last).to_rotation_matrix().into_inner(),
-            None => Matrix3::identity(),
-        };
-        let tilt_rate = self.last_rotation.map_or(0.0, |last| last.angle_to(&pose.rotation) / dt);
-        self.last_rotation = Some(pose.rotation);
+        let counter_rotation = (pose.rotation.inverse() * last.rotation).to_rotation_matrix().into_inner();
+        let turned = last.rotation.angle_to(&pose.rotation) > MIN_TURN;
+        let tilt_rate = self.tilt_rate(&pose, dt);
+        self.last_pose = Some(pose);
+        let fresh_after = self.particles.as_ref().map_or(0, Particles::last_id);
         let mut info = StepInfo { force, pose_rejected, ..StepInfo::default() };
 
         self.counters.begin();
@@ -209,23 +229,43 @@ impl Simulator {
             };
         }
         self.counters.lap(Stage::Inner);
-        self.move_upper(&counter_rotation, force, dt);
+        self.move_upper(turned.then_some(&counter_rotation), force, dt);
         self.counters.lap(Stage::Field);
-        self.emit_from_regions(&pose);
+        info.emitted = self.emit_from_regions(&pose);
         if force.z <= 0.0 {
             self.land();
         }
         self.flush_dust(force, &pose);
         self.counters.lap(Stage::Conversions);
-        if let Some(ps) = self.particles.as_mut() {
-            self.spilled += ps.step(dt, self.scene.params.floor_z);
-        }
+        self.move_particles(&last, &pose, fresh_after);
         self.counters.lap(Stage::Particles);
         self.absorb_particles(&pose);
         self.counters.lap(Stage::Conversions);
         self.counters.end();
         self.steps += 1;
+        self.last_info = info;
         info
+    }
+
+    /// The rate the pan tilts at (rad/s), for the transition plate (2.6.1):
+    /// the angular velocity the samples measured less its part about the
+    /// pan's normal (a turn about the normal tilts nothing), so a pose held
+    /// over several steps between samples does not spike it; for a pose
+    /// without one, the rotation's change over the step.
+    fn tilt_rate(&self, pose: &PanPose, dt: f64) -> f64 {
+        match pose.angular_velocity {
+            Some(w) => {
+                let n = pose.rotation * Vector3::z();
+                (w - n * w.dot(&n)).norm()
+            }
+            None => self.last_pose.map_or(0.0, |last| last.rotation.angle_to(&pose.rotation) / dt),
+        }
+    }
+
+    /// Whether the rice in the air keeps its world trajectory while the pan
+    /// turns (the granular model; the thesis's field turns with the pan).
+    fn world_flight(&self) -> bool {
+        self.granular.is_some()
     }
 
     /// Inner → upper (3.7.3, 3.85–3.99): when the field is empty and the
@@ -253,20 +293,40 @@ impl Simulator {
     }
 
     /// The upper motion (3.16–3.26): counter-rotate the velocity and the
-    /// ellipsoid's basis, advance the centre ballistically (`β` scaled),
-    /// resolve collisions with the pan, lay prisms once outside the field,
-    /// and relax the field toward the hypersurfaces' cells.
-    fn move_upper(&mut self, counter_rotation: &Matrix3<f64>, force: Vector3<f64>, dt: f64) {
+    /// ellipsoid's basis (`turn`: `R(−Δθ)`, when the pan turned), advance the
+    /// centre ballistically (`β` scaled), resolve collisions with the pan,
+    /// lay prisms once outside the field, and relax the field toward the
+    /// hypersurfaces' cells.
+    ///
+    /// In the granular model the rice keeps its world trajectory while the
+    /// pan turns: the centre is counter-rotated about the pan's origin too,
+    /// and, until it leaves the field (whose rice then drains to the exit
+    /// face), the field's contents with it
+    /// ([`ProbabilityField::rotate_contents`]). The thesis (3.21)
+    /// counter-rotates only the velocity and the axes, so a wrist tilt in
+    /// mid-flight swings the rice with the pan, as the thesis model still does.
+    fn move_upper(&mut self, turn: Option<&Matrix3<f64>>, force: Vector3<f64>, dt: f64) {
+        let world = self.world_flight();
         let (Some(field), Some(up)) = (self.field.as_mut(), self.upper.as_mut()) else { return };
         if field.is_empty() {
             self.upper = None;
             return;
         }
         let p = &self.scene.params;
-        up.velocity = counter_rotation * up.velocity;
-        up.ellipsoid.rotate_basis(counter_rotation);
         let from = up.ellipsoid.centre;
-        let to = from + (up.velocity * dt + force * (0.5 * dt * dt)) * p.beta;
+        let mut start = from;
+        if let Some(turn) = turn {
+            up.velocity = turn * up.velocity;
+            up.ellipsoid.rotate_basis(turn);
+            if world {
+                start = turn * from;
+                if up.prisms.is_empty() {
+                    field.rotate_contents(turn);
+                }
+            }
+        }
+        // the path from where the centre was in the pan: a pan turning into it meets it
+        let to = start + (up.velocity * dt + force * (0.5 * dt * dt)) * p.beta;
         up.velocity += force * dt;
         let (to, contact) = hypersurface::collide(&self.pan, from, to, p.gamma);
         for n in contact.normals.iter().flatten() {
@@ -291,37 +351,84 @@ impl Simulator {
         }
         targets.sort_unstable();
         targets.dedup();
-        field.relax_toward(&targets, dt, p.frame_time);
+        field.relax_toward(&targets, dt, p.frame_time, world);
     }
 
     /// Upper → outer (3.7.2, 3.81–3.84): each conversion region's rice
-    /// becomes particles moving with the group's velocity plus the pan's.
-    fn emit_from_regions(&mut self, pose: &PanPose) {
-        let (Some(field), Some(up)) = (self.field.as_mut(), self.upper.as_ref()) else { return };
-        let p = &self.scene.params;
+    /// becomes particles moving with the group's velocity plus the pan's
+    /// ([`Simulator::particles_from`] says how many). Returns the volume that left.
+    fn emit_from_regions(&mut self, pose: &PanPose) -> f64 {
+        let (Some(field), Some(up)) = (self.field.as_ref(), self.upper.as_ref()) else { return 0.0 };
         let r = pose.rotation.to_rotation_matrix().into_inner();
         let velocity = r * up.velocity + pose.velocity;
-        for face in 0..probability_field::FACES.len() {
-            let cells = field.region_cells(face);
-            if cells.is_empty() {
-                continue;
-            }
-            let centres: Vec<Vector3<f64>> = cells.iter().map(|&c| field.centre(c)).collect();
-            let taken = field.take(&cells);
-            match self.particles.as_mut() {
-                Some(ps) => {
-                    let parts = conversion::split_region(taken, &centres, &mut self.rng, p);
-                    self.counts.upper_to_outer += parts.len() as u64;
-                    ps.list.extend(parts.into_iter().map(|(at, volume)| {
-                        conversion::to_world(at, velocity, volume, p.particle_radius, (&r, pose.position))
-                    }));
-                }
-                None => self.spilled += taken / p.delta,
-            }
+        let regions: Vec<(usize, Vec<usize>)> = (0..probability_field::FACES.len())
+            .map(|face| (face, field.region_cells(face)))
+            .filter(|(_, cells)| !cells.is_empty())
+            .collect();
+        let waiting: f64 = regions.iter().flat_map(|(_, cells)| cells.iter().map(|&c| field.e[c])).sum();
+        let last = (field.e_up - waiting) / self.scene.params.delta < self.scene.params.min_clump_volume;
+        let mut emitted = 0.0;
+        for (face, cells) in regions {
+            emitted += self.emit_region(face, &cells, last, velocity, (&r, pose.position));
         }
-        if field.is_empty() {
+        if self.field.as_ref().is_some_and(ProbabilityField::is_empty) {
             self.upper = None;
         }
+        emitted
+    }
+
+    /// One region's rice out of the field (m³): as particles, or spilled
+    /// without an outer region. `last`: what is not in a region is less than
+    /// a clump.
+    fn emit_region(
+        &mut self,
+        face: usize,
+        cells: &[usize],
+        last: bool,
+        velocity: Vector3<f64>,
+        frame: (&Matrix3<f64>, Vector3<f64>),
+    ) -> f64 {
+        if self.particles.is_none() {
+            let Some(field) = self.field.as_mut() else { return 0.0 };
+            let taken = field.take(cells) / self.scene.params.delta;
+            self.spilled += taken;
+            return taken;
+        }
+        let count = self.particles_from(face, cells, last);
+        let p = &self.scene.params;
+        let (Some(field), Some(ps), true) = (self.field.as_mut(), self.particles.as_mut(), count > 0) else {
+            return 0.0;
+        };
+        let centres: Vec<Vector3<f64>> = cells.iter().map(|&c| field.centre(c)).collect();
+        let taken = field.take(cells);
+        let parts = conversion::split_region(taken, &centres, count, &mut self.rng, p);
+        self.counts.upper_to_outer += parts.len() as u64;
+        for (at, volume) in parts {
+            ps.add(conversion::to_world(at, velocity, volume, p.particle_radius, frame));
+        }
+        taken / p.delta
+    }
+
+    /// How many particles region `face` makes this step. The thesis (3.84)
+    /// draws 1 to 12 per region per frame, which the thesis model does per
+    /// step. The granular model makes that count a rate
+    /// ([`conversion::particles_this_step`]) and makes no particle smaller
+    /// than [`Params::min_clump_volume`] unless it is the field's `last` rice
+    /// (0: the region keeps its rice for a later step).
+    fn particles_from(&mut self, face: usize, cells: &[usize], last: bool) -> usize {
+        let p = &self.scene.params;
+        if !self.world_flight() {
+            return self.rng.random_range(1..=p.max_particles_per_region) as usize;
+        }
+        let Some(field) = self.field.as_ref() else { return 0 };
+        let t0 = self.steps as f64 * self.scene.dt;
+        let carry = &mut self.emission_carry[face];
+        let rate = conversion::particles_this_step(self.seed, face, t0, self.scene.dt, carry, p);
+        let content = cells.iter().map(|&c| field.e[c]).sum::<f64>() / p.delta;
+        if last || p.min_clump_volume <= 0.0 {
+            return rate.max(1);
+        }
+        rate.min((content / p.min_clump_volume).floor() as usize)
     }
 
     /// Upper → inner (3.7.4, 3.100–3.106): the expectation at or below the
@@ -363,7 +470,7 @@ impl Simulator {
             self.inner.deposit(dust, centre, p.deposit_min_radius, p.deposit_height_ratio);
         } else if let Some(ps) = self.particles.as_mut() {
             let r = pose.rotation.to_rotation_matrix().into_inner();
-            ps.list.push(conversion::to_world(
+            ps.add(conversion::to_world(
                 at,
                 r * velocity + pose.velocity,
                 dust,
@@ -375,20 +482,45 @@ impl Simulator {
         }
     }
 
+    /// Free fall of the outer particles (3.4, 3.5); in the granular model
+    /// they meet the pan on the way ([`contact`]). `fresh_after`: the last
+    /// id before this step (particles after it were made at this pose).
+    fn move_particles(&mut self, last: &PanPose, pose: &PanPose, fresh_after: u64) {
+        let world = self.world_flight();
+        let Some(ps) = self.particles.as_mut() else { return };
+        let (dt, p) = (self.scene.dt, &self.scene.params);
+        if !world {
+            self.spilled += ps.step(dt, p.floor_z);
+            return;
+        }
+        let sweep = contact::Sweep { pan: &self.pan, last, now: pose, gap: p.gamma };
+        self.spilled += ps.step_with(dt, p.floor_z, &mut |before, q| {
+            sweep.meet(before, q.id > fresh_after, q);
+        });
+    }
+
     /// Outer → upper (3.7.1, 3.37–3.80): particles inside the field's
     /// interior join the upper rice. Into an empty field they make a fitted
     /// ellipsoid moving with their mean velocity (3.80). Into a field that
     /// already holds rice (the thesis leaves them flying, so they would fall
     /// through the pan) they are added where they are, and the group's
     /// velocity becomes the mass-weighted mean.
+    ///
+    /// In the granular model the pan catches only rice over its bottom,
+    /// above it and not rising from it, and a group whose centre has left
+    /// the field (its prisms laid) takes none back: rice that left the field
+    /// cannot be pulled to the exit face and leave again in the same toss.
+    /// It flies on, meets the pan, and is caught once the field is empty.
     fn absorb_particles(&mut self, pose: &PanPose) {
+        let world = self.world_flight();
+        let leaving = self.upper.as_ref().is_some_and(|u| !u.prisms.is_empty());
         let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return };
         let r = pose.rotation;
         let to_pan = |x: Vector3<f64>| r.inverse_transform_vector(&(x - pose.position));
-        // granular: rice beside the pan (spilled over its rim) is caught only over the bottom
         let caught = |q: &Particle| {
             let at = to_pan(q.position);
-            field.in_interior(at) && (self.granular.is_none() || self.pan.contains(at.xy()))
+            let falling = || r.inverse_transform_vector(&(q.velocity - pose.velocity)).z <= 0.0;
+            field.in_interior(at) && (!world || (!leaving && at.z >= 0.0 && self.pan.contains(at.xy()) && falling()))
         };
         let (entering, flying): (Vec<Particle>, Vec<Particle>) = ps.list.drain(..).partition(caught);
         ps.list = flying;
@@ -504,8 +636,7 @@ impl Simulator {
             // the clump's centre one radius beyond the wall and above the rim
             let at = s.at + s.outward * p.particle_radius + Vector3::new(0.0, 0.0, p.particle_radius);
             let velocity = r * (s.outward * p.spill_speed) + pose.velocity;
-            let q: Particle = conversion::to_world(at, velocity, s.volume, p.particle_radius, (&r, pose.position));
-            ps.list.push(q);
+            ps.add(conversion::to_world(at, velocity, s.volume, p.particle_radius, (&r, pose.position)));
         }
     }
 }

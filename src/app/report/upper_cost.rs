@@ -68,9 +68,11 @@ pub fn upper_cost(servings: u32, steps: usize) -> Result<UpperCost> {
             velocity: Vector3::new(0.0, 0.0, 1.0),
             volume: GRAIN_VOLUME,
             radius: 0.005,
+            id: 0,
         })
-        .collect();
-    let mut ps = Particles { list };
+        .collect::<Vec<_>>();
+    let mut ps = Particles::default();
+    list.into_iter().for_each(|q| ps.add(q));
     let mut times = Vec::with_capacity(steps);
     let mut contacts = 0usize;
     for _ in 0..steps {

@@ -1,0 +1,191 @@
+//! Rice in the air flies like rice (issue 13): one consistent pan motion,
+//! flight in the world frame, results independent of the step.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use chahan::pipeline::Pipeline;
+use chahan::replay::{Prepared, ReplayOptions};
+use chahan::sim::Simulator;
+use chahan::sim::pan::{GRAVITY, PanPose, pitch_roll};
+use common::*;
+use nalgebra::Vector3;
+
+const ALL: [&str; 6] = ["slide", "tosses", "throw-out", "flip", "shake", "spin"];
+
+fn bundled(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings").join(format!("{name}.jsonl"))
+}
+
+/// Replays a bundled recording at step `dt`, calling `each` after every step.
+fn replay_steps(name: &str, dt: f64, each: &mut dyn FnMut(&Pipeline)) {
+    let path = bundled(name);
+    let rec = chahan::recording::read(&path).unwrap();
+    let mut prepared = Prepared::new(&rec, &path, &ReplayOptions::default(), false).unwrap();
+    prepared.scene.sim.dt = dt;
+    let mut p = prepared.pipeline().unwrap();
+    for s in &prepared.samples {
+        while p.step_before(s.t, &mut |_| {}) {
+            each(&p);
+        }
+        p.push(s, &mut |_| {});
+    }
+}
+
+#[test]
+fn the_pan_s_acceleration_is_the_change_of_its_velocity_at_every_step_of_every_recording() {
+    for name in ALL {
+        let dt = 1.0 / 240.0;
+        let (mut last, mut worst, mut farthest, mut steps) = (None::<PanPose>, 0.0f64, 0.0f64, 0);
+        replay_steps(name, dt, &mut |p| {
+            let pose = *p.sim().pose();
+            if let Some(l) = last {
+                worst = worst.max(((pose.velocity - l.velocity) / dt - pose.acceleration).norm());
+                let dp = pose.position - l.position - l.velocity * dt - pose.acceleration * (0.5 * dt * dt);
+                assert!(dp.norm() < 1e-12, "{name}: the position moved by {dp:?} more than its motion");
+            }
+            farthest = farthest.max(pose.position.norm());
+            steps += 1;
+            last = Some(pose);
+        });
+        println!("{name}: |Δv/dt − a| ≤ {worst:.1e} m/s², |p| ≤ {farthest:.3} m over {steps} steps");
+        assert!(steps > 1000, "{name}: {steps} steps");
+        assert!(worst <= 1e-9, "{name}: |Δv/dt − a| up to {worst} m/s²");
+        assert!(farthest < 0.3, "{name}: the pan drifted {farthest} m from rest");
+    }
+}
+
+/// The world position and velocity of the upper group's centre.
+fn group_in_world(sim: &Simulator) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    let (up, pose) = (sim.upper.as_ref()?, sim.pose());
+    Some((pose.rotation * up.ellipsoid.centre + pose.position, pose.rotation * up.velocity + pose.velocity))
+}
+
+#[test]
+fn rice_released_at_rest_with_the_pan_flies_as_a_free_particle_until_it_is_caught() {
+    let dt = 1.0 / 240.0;
+    let g = Vector3::new(0.0, 0.0, -GRAVITY);
+    // per flight: where and when it left the pan, and how it has done so far
+    let (mut release, mut worst, mut flown) = (None, 0.0f64, 0.0f64);
+    replay_steps("tosses", dt, &mut |p| {
+        let sim = p.sim();
+        let gamma = sim.scene().params.gamma;
+        // caught: the centre is back at the bottom (3.22 puts it γ above)
+        let flying = group_in_world(sim).filter(|_| sim.upper.as_ref().unwrap().ellipsoid.centre.z > 2.0 * gamma);
+        let Some((x, v)) = flying else {
+            release = None;
+            return;
+        };
+        let (x0, v0, t0) = *release.get_or_insert((x, v, sim.time()));
+        let t = sim.time() - t0;
+        if t <= 0.3 {
+            worst = worst.max((x - (x0 + v0 * t + g * (0.5 * t * t))).norm());
+            flown = flown.max(t);
+        }
+    });
+    println!("the group's centre against a free particle: {worst:.2e} m over {flown:.3} s");
+    assert!(flown > 0.1, "the rice flew {flown} s");
+    assert!(worst < 1e-3, "{worst} m off the free particle's path over {flown} s");
+}
+
+/// Particles per simulated second and the transition plate's on-time (s)
+/// of a replay at step `dt`.
+fn per_second(name: &str, dt: f64) -> (f64, f64) {
+    let (mut plate, mut end) = (0.0, (0, 0.0));
+    replay_steps(name, dt, &mut |p| {
+        let sim = p.sim();
+        if sim.last_step().inner.plate {
+            plate += dt;
+        }
+        end = (sim.conversions().upper_to_outer, sim.time());
+    });
+    (end.0 as f64 / end.1, plate)
+}
+
+#[test]
+fn particles_per_second_and_the_plate_do_not_depend_on_the_step() {
+    for name in ["tosses", "throw-out", "spin"] {
+        let (particles, plate) = per_second(name, 1.0 / 960.0);
+        for hz in [120.0, 240.0, 480.0] {
+            let (q, l) = per_second(name, 1.0 / hz);
+            println!("{name} 1/{hz} s: {q:.1} particles/s ({particles:.1} at 1/960 s), plate {l:.3} s ({plate:.3})");
+            assert!((q - particles).abs() <= 0.1 * particles, "{name} at 1/{hz} s: {q} particles/s vs {particles}");
+            assert!((l - plate).abs() <= 0.1 * plate, "{name} at 1/{hz} s: plate on {l} s vs {plate}");
+        }
+    }
+}
+
+/// A toss high enough to leave through the top of the field.
+fn high_toss(t: f64) -> PanPose {
+    let v = 4.0 * GRAVITY * 0.1;
+    vertical(0.2, &[(0.1, 4.0 * GRAVITY), (v / (4.0 * GRAVITY), -4.0 * GRAVITY)], t)
+}
+
+#[test]
+fn no_rice_leaves_the_field_twice_in_one_toss() {
+    for dt in [1.0 / 120.0, 1.0 / 960.0] {
+        let mut sim = sim_with_dt(dt);
+        let mut emitted = 0.0;
+        for k in 0..(1.5 / dt).round() as usize {
+            sim.step(&high_toss(k as f64 * dt));
+            emitted += sim.last_step().emitted;
+        }
+        assert_eq!(sim.conversions().inner_to_upper, 1, "dt {dt}");
+        assert!(emitted > 0.5 * 1.2e-3, "dt {dt}: the rice left the field ({emitted} m³)");
+        assert!(emitted <= 1.2e-3 * (1.0 + 1e-9), "dt {dt}: {emitted} m³ left a field thrown 1.2e-3 m³");
+    }
+}
+
+/// A toss (up at 2.5 g for 0.1 s, braked at 3 g), the pan rolled by
+/// `roll_deg` about its centre between 0.45 and 0.55 s, while the rice flies
+/// 15 to 20 cm above it.
+fn rolled_toss(roll_deg: f64, t: f64) -> PanPose {
+    let v = 2.5 * GRAVITY * 0.1;
+    let s = ((t - 0.45) / 0.1).clamp(0.0, 1.0);
+    let roll = (roll_deg * s * s * (3.0 - 2.0 * s)).to_radians();
+    PanPose {
+        rotation: pitch_roll(0.0, roll),
+        ..vertical(0.2, &[(0.1, 2.5 * GRAVITY), (v / (3.0 * GRAVITY), -3.0 * GRAVITY)], t)
+    }
+}
+
+/// The largest distance (m) of the rice's centre of mass from the free-fall
+/// parabola of its launch, while nearly all of it flies (in the field, or as
+/// particles where the turning field leaves it) and the group is clear of
+/// the pan (4 cm above its bottom).
+fn distance_to_free_fall(roll_deg: f64) -> f64 {
+    let mut sim = sim_with_dt(1.0 / 240.0);
+    let dt = sim.scene().dt;
+    let g = Vector3::new(0.0, 0.0, -GRAVITY);
+    let (mut launch, mut worst, mut flown) = (None, 0.0f64, 0.0);
+    for k in 0..(1.5 / dt).round() as usize {
+        sim.step(&rolled_toss(roll_deg, k as f64 * dt));
+        let pose = *sim.pose();
+        let flying = sim.centre_of_mass().zip(sim.upper.as_ref());
+        let clear = flying.filter(|(_, up)| sim.totals().inner < 0.01 * 1.2e-3 && up.ellipsoid.centre.z > 0.04);
+        let Some((com, up)) = clear else {
+            // a flight ends; one of a few steps (the force flickering at the throw) starts again
+            if flown > 0.1 {
+                break;
+            }
+            (launch, worst, flown) = (None, 0.0, 0.0);
+            continue;
+        };
+        let (x0, v0, t0) =
+            *launch.get_or_insert_with(|| (com, pose.rotation * up.velocity + pose.velocity, sim.time()));
+        let s = sim.time() - t0;
+        worst = worst.max((com - (x0 + v0 * s + g * (0.5 * s * s))).norm());
+        flown = s;
+    }
+    assert!(flown > 0.3, "flew {flown} s");
+    worst
+}
+
+#[test]
+fn a_roll_of_the_pan_in_mid_flight_leaves_the_rice_on_its_parabola() {
+    let level = distance_to_free_fall(0.0);
+    let rolled = distance_to_free_fall(30.0);
+    println!("distance to free fall: level {level:.4} m, rolled 30° {rolled:.4} m");
+    assert!(rolled <= level + 0.002, "rolled {rolled} m vs level {level} m");
+}
