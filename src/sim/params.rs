@@ -73,7 +73,9 @@ pub struct Params {
     pub delta: f64,
     /// `D` (3.12): particle-volume detail, `α' = V_max / D`. 6, as in the thesis.
     pub detail: u32,
-    /// Most particles made per conversion region per step (3.7.2). 12, as in the thesis.
+    /// Most particles made per conversion region per frame (3.7.2). 12, as in
+    /// the thesis. The thesis model draws it per step; the granular model per
+    /// frame of [`Params::frame_time`], as a rate.
     pub max_particles_per_region: u32,
     /// Radius of an outer particle's clump (m) (3.7.2: a constant). 1 cm.
     pub particle_radius: f64,
