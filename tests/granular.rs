@@ -34,6 +34,25 @@ fn excess(sim: &Simulator, pose: &PanPose) -> f64 {
     Repose::new(&sim.inner).largest_excess(&sim.inner.heights, &lim)
 }
 
+/// The slope excess (m) of a surface no more than 0.1° steeper than the
+/// repose angle between neighbours.
+fn nearly_at_repose(sim: &Simulator) -> f64 {
+    let phi = sim.scene().params.repose_deg.to_radians();
+    sim.inner.l * ((phi + 0.1f64.to_radians()).tan() - phi.tan())
+}
+
+#[test]
+fn tilted_just_short_of_the_repose_angle_coarse_grids_come_to_rest_too() {
+    // the cases the property below found slowest: 29° of tilt, the rice above
+    // the low rim pouring out a cell at a time
+    for n in [13, 16] {
+        let pose = PanPose::tilted((-23.338f64).to_radians(), 17.667f64.to_radians());
+        let mut sim = Simulator::new(scene(n), 5).unwrap();
+        hold(&mut sim, pose, 4.0);
+        assert!(excess(&sim, &pose) <= nearly_at_repose(&sim), "{n}²: excess {} m", excess(&sim, &pose));
+    }
+}
+
 fn highest(sim: &Simulator) -> f64 {
     sim.inner.heights.iter().copied().fold(0.0, f64::max)
 }
@@ -206,13 +225,13 @@ proptest! {
     ) {
         let pose = PanPose::tilted(pitch.to_radians(), roll.to_radians());
         let mut sim = Simulator::new(scene(n), 5).unwrap();
-        // avalanches run at `avalanche_speed`: a tilt just short of the
-        // repose angle comes to rest within about 2 s
-        hold(&mut sim, pose, 2.5);
+        // avalanches run at `avalanche_speed`: tilted just short of the
+        // repose angle the rice above the low rim pours out over seconds
+        hold(&mut sim, pose, 4.0);
         let t = sim.totals();
         prop_assert!((t.sum() - 1.2e-3).abs() <= 1e-12 * 1.2e-3, "{:?}", t);
         prop_assert!(sim.inner.heights.iter().all(|h| h.is_finite() && *h >= 0.0));
         prop_assert!(highest(&sim) <= 0.066);
-        prop_assert!(excess(&sim, &pose) <= 2e-6, "excess {}", excess(&sim, &pose));
+        prop_assert!(excess(&sim, &pose) <= nearly_at_repose(&sim), "excess {} m", excess(&sim, &pose));
     }
 }

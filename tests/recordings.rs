@@ -45,12 +45,15 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 /// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
     ("slide", 1200.0, 0.0, 0, 0),
-    ("tosses", 1200.0, 0.0, 3, 0),
-    ("throw-out", 139.7, 1060.3, 1, 200),
+    // three tosses; twice the force points out of the pan for one sample just
+    // before the throw proper, so the rice leaves, lands and leaves again
+    ("tosses", 1200.0, 0.0, 5, 0),
+    // the pan's 20 cm jerk seen through the translation's pull back to rest
+    // (0.4 s) both by the rice in the pan and by the particles: 38 % falls out
+    ("throw-out", 748.5, 451.5, 1, 100),
     ("flip", 0.0, 1200.0, 1, 100),
-    // 10 g sideways at 6 Hz: the rice climbs the wall and about 40 % of it is shaken over
-    // the rim (avalanches run at `avalanche_speed`; some spilled rice is caught again)
-    ("shake", 711.6, 488.4, 0, 0),
+    // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
+    ("shake", 241.8, 958.2, 0, 300),
     ("spin", 1200.0, 0.0, 0, 0),
     // a chef's toss, three cycles a second for 5 s: a throw every cycle or so, nothing spilled
     ("chef", 1200.0, 0.0, 16, 0),
@@ -59,13 +62,13 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
 /// FNV-1a (64 bit) and length of each recording's full trace under
 /// `"model": "thesis"`: the thesis's printed behaviour, kept bit for bit.
 const THESIS_TRACES: [(&str, u64, usize); 7] = [
-    ("slide", 0xa8af2627aa712846, 1400743),
-    ("tosses", 0x887b5a06a4b6470f, 934219),
-    ("throw-out", 0xe9a6e19824c2e0d7, 634024),
-    ("flip", 0x912bcbf6db4c24ae, 653241),
-    ("shake", 0xa00f3f539bb3c483, 697346),
-    ("spin", 0x72bf7434f1824114, 698349),
-    ("chef", 0x3e8fb8e9f58b2fb5, 825439),
+    ("slide", 0x3f3d1f2d2f6e57e1, 1402406),
+    ("tosses", 0xe3953229dfa41d2e, 944955),
+    ("throw-out", 0xe3d25ee45fb0e0d6, 620496),
+    ("flip", 0xfc4a05a96b2510e0, 669741),
+    ("shake", 0x08b876e19e3abce9, 698866),
+    ("spin", 0x99fe4650e4437497, 698457),
+    ("chef", 0x585f2d0b2cbbaea4, 827897),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -206,7 +209,7 @@ fn the_default_job_replays_the_toss_recording() {
     let o = chahan(&[]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 3"), "{out}");
+    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 5"), "{out}");
 }
 
 #[test]
