@@ -261,8 +261,8 @@ impl std::fmt::Display for ReplaySummary {
         let c = &r.conversions;
         write!(
             f,
-            "conversions: inner→upper {}, upper→inner {}, upper→outer {} particles, outer→upper {} particles",
-            c.inner_to_upper, c.upper_to_inner, c.upper_to_outer, c.outer_to_upper
+            "conversions: inner→upper {}, upper→inner {}, upper→outer {} particles, outer→upper {} particles, outer→inner {} particles",
+            c.inner_to_upper, c.upper_to_inner, c.upper_to_outer, c.outer_to_upper, c.outer_to_inner
         )?;
         for w in &self.file_warnings {
             write!(f, "\nwarning: {w}")?;

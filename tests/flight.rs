@@ -112,7 +112,9 @@ fn particles_per_second_and_the_plate_do_not_depend_on_the_step() {
             let (q, l) = per_second(name, 1.0 / hz);
             println!("{name} 1/{hz} s: {q:.1} particles/s ({particles:.1} at 1/960 s), plate {l:.3} s ({plate:.3})");
             if (q - particles).abs() > 0.1 * particles || (l - plate).abs() > 0.1 * plate {
-                off.push(format!("{name} at 1/{hz} s: {q:.1} particles/s vs {particles:.1}, plate {l:.3} s vs {plate:.3}"));
+                off.push(format!(
+                    "{name} at 1/{hz} s: {q:.1} particles/s vs {particles:.1}, plate {l:.3} s vs {plate:.3}"
+                ));
             }
         }
     }

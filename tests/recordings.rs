@@ -45,18 +45,19 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 /// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
     ("slide", 1200.0, 0.0, 0, 0),
-    // three tosses; twice the force points out of the pan for one sample just
-    // before the throw proper, so the rice leaves, lands and leaves again
-    ("tosses", 1200.0, 0.0, 5, 0),
+    // three tosses; the force points out of the pan for one sample just before
+    // the throw proper, so the rice leaves, lands and leaves again (and once
+    // leaves while a little is still in the air)
+    ("tosses", 1200.0, 0.0, 6, 0),
     // the pan's 20 cm jerk seen through the translation's pull back to rest
     // (0.4 s) both by the rice in the pan and by the particles: 38 % falls out
-    ("throw-out", 748.5, 451.5, 1, 100),
-    ("flip", 0.0, 1200.0, 1, 100),
+    ("throw-out", 749.7, 450.3, 1, 100),
+    ("flip", 0.0, 1200.0, 2, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 241.8, 958.2, 0, 300),
+    ("shake", 240.8, 959.2, 0, 300),
     ("spin", 1200.0, 0.0, 0, 0),
     // a chef's toss, three cycles a second for 5 s: a throw every cycle or so, nothing spilled
-    ("chef", 1200.0, 0.0, 16, 0),
+    ("chef", 1199.8, 0.2, 16, 600),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
@@ -68,7 +69,7 @@ const THESIS_TRACES: [(&str, u64, usize); 7] = [
     ("flip", 0xfc4a05a96b2510e0, 669741),
     ("shake", 0x08b876e19e3abce9, 698866),
     ("spin", 0x99fe4650e4437497, 698457),
-    ("chef", 0x585f2d0b2cbbaea4, 827897),
+    ("chef", 0x90e63c5484aa6396, 825802),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {
@@ -209,7 +210,7 @@ fn the_default_job_replays_the_toss_recording() {
     let o = chahan(&[]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 5"), "{out}");
+    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 6"), "{out}");
 }
 
 #[test]
@@ -303,21 +304,34 @@ fn the_state_at_a_time_is_written_as_one_json_object() {
 
 /// A chef's toss keeps part of the rice in the air most of the time: over the
 /// tossing (from the second cycle to the last) some rice is in the air in
-/// most steps, and on average a good part of it.
+/// nearly every step and on average half of it; part of it is thrown while
+/// another part is still flying (3.109 relaxed: the group still in the air
+/// flies on as particles and lands on the rice in the pan), and the pan
+/// keeps it all.
 #[test]
 fn the_chefs_toss_keeps_rice_in_the_air_most_of_the_time() {
     let t = temp("chef.trace.jsonl");
-    replay(&bundled("chef"), &ReplayOptions { trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() })
-        .unwrap();
+    let summary =
+        replay(&bundled("chef"), &ReplayOptions { trace: Some(t.clone()), trace_every: 1, ..ReplayOptions::default() })
+            .unwrap();
     let rows: Vec<serde_json::Value> =
         std::fs::read_to_string(t).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-    let tossing: Vec<f64> = rows
+    let tossing: Vec<(f64, f64)> = rows
         .iter()
         .filter(|r| (2.3..6.7).contains(&r["t"].as_f64().unwrap()))
-        .map(|r| r["upper"].as_f64().unwrap() + r["outer"].as_f64().unwrap())
+        .map(|r| (r["upper"].as_f64().unwrap(), r["outer"].as_f64().unwrap()))
         .collect();
-    let in_air = tossing.iter().filter(|&&v| v > 1e-9).count() as f64 / tossing.len() as f64;
-    let mean = tossing.iter().sum::<f64>() / tossing.len() as f64 / 1.2e-3;
-    println!("rice in the air in {:.0} % of the steps, {:.0} % of it on average", in_air * 100.0, mean * 100.0);
-    assert!(in_air > 0.6 && mean > 0.3, "in the air {in_air:.2} of the time, {mean:.2} of the rice");
+    let share = |f: &dyn Fn(&(f64, f64)) -> bool| tossing.iter().filter(|r| f(r)).count() as f64 / tossing.len() as f64;
+    let in_air = share(&|r| r.0 + r.1 > 1e-9);
+    let two_groups = share(&|r| r.0 > 1e-9 && r.1 > 1e-9);
+    let mean = tossing.iter().map(|r| r.0 + r.1).sum::<f64>() / tossing.len() as f64 / 1.2e-3;
+    println!(
+        "rice in the air in {:.0} % of the steps, {:.0} % of it on average; two groups in {:.0} %",
+        in_air * 100.0,
+        mean * 100.0,
+        two_groups * 100.0
+    );
+    assert!(in_air > 0.9 && mean > 0.4, "in the air {in_air:.2} of the time, {mean:.2} of the rice");
+    assert!(two_groups > 0.05 && summary.run.conversions.outer_to_inner > 0, "{two_groups} {:?}", summary.run);
+    assert!(summary.run.end.spilled < 1e-6, "{:?}", summary.run.end);
 }

@@ -108,8 +108,8 @@ pub mod chef {
     pub const CHEF_PERIOD: f64 = 0.3;
     /// The slide's amplitude along the handle (m).
     pub const CHEF_SLIDE: f64 = 0.02;
-    /// The see-saw's amplitude (rad): 8°.
-    pub const CHEF_ROCK: f64 = 8.0 * std::f64::consts::PI / 180.0;
+    /// The see-saw's amplitude (rad): 9°.
+    pub const CHEF_ROCK: f64 = 9.0 * std::f64::consts::PI / 180.0;
     /// The rotation's phase lag behind the slide (rad): a quarter cycle.
     pub const CHEF_LAG: f64 = std::f64::consts::FRAC_PI_2;
     /// From the hand (the see-saw's axis) to the pan's centre (m).

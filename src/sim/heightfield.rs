@@ -365,6 +365,12 @@ impl Heightfield {
             .collect()
     }
 
+    /// The rice's surface height (m above the bottom) in the cell over the
+    /// bottom nearest to `xy` (pan frame); 0 without cells.
+    pub fn surface_at(&self, xy: Vector2<f64>) -> f64 {
+        if self.inside_cells.is_empty() { 0.0 } else { self.heights[self.nearest_inside(xy)] }
+    }
+
     /// Adds `amount` (m³) as a partial-sphere surface (3.103–3.106) centred at
     /// `centre` with base radius `r_c` and height `ratio·r_c`. The surface is
     /// scaled to hold exactly `amount` (the thesis rescales the whole field to

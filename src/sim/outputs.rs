@@ -43,6 +43,9 @@ pub struct ConversionCounts {
     pub upper_to_outer: u64,
     /// Particles taken into the field (outer → upper).
     pub outer_to_upper: u64,
+    /// Particles that landed on the rice in the pan while the field held
+    /// another group (outer → inner; granular model, not in the thesis).
+    pub outer_to_inner: u64,
 }
 
 /// What one step did, for tests and the overlay.

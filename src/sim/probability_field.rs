@@ -421,6 +421,28 @@ impl ProbabilityField {
         })
     }
 
+    /// Per field column `(i, j)` holding rice: the centre of its rice (pan
+    /// frame) and what it holds (`ΣE` over the column).
+    pub fn columns(&self) -> Vec<(Vector3<f64>, f64)> {
+        let Some(b) = self.occupied else { return Vec::new() };
+        let mut out = Vec::new();
+        for j in b.lo[1]..=b.hi[1] {
+            for i in b.lo[0]..=b.hi[0] {
+                let (mut e, mut z) = (0.0, 0.0);
+                for k in b.lo[2]..=b.hi[2] {
+                    let v = self.e[self.index(i, j, k)];
+                    e += v;
+                    z += v * k as f64;
+                }
+                if e > 0.0 {
+                    let c = self.origin + Vector3::new(i as f64, j as f64, z / e) * self.l;
+                    out.push((c, e));
+                }
+            }
+        }
+        out
+    }
+
     /// Removes everything in cells `cells`, returning what they held.
     /// The other cells keep their values (they hold `E_up` less what was
     /// taken); the box shrinks at the next settle.

@@ -221,7 +221,7 @@ impl Simulator {
         let mut info = StepInfo { force, pose_rejected, ..StepInfo::default() };
 
         self.counters.begin();
-        let thrown = self.throw_up_if_leaving(force, dt);
+        let thrown = self.throw_up_if_leaving(force, dt, &pose);
         self.counters.lap(Stage::Conversions);
         if !thrown && self.inner.volume > 0.0 {
             info.inner = match self.granular {
@@ -269,14 +269,25 @@ impl Simulator {
         self.granular.is_some()
     }
 
-    /// Inner → upper (3.7.3, 3.85–3.99): when the field is empty and the
-    /// force points away from the bottom, all of `V_c` is written into the
-    /// field and an ellipsoid fitted to it.
-    fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64) -> bool {
-        let Some(field) = self.field.as_mut() else { return false };
-        if !(field.is_empty() && force.z > 0.0 && self.inner.volume > 0.0) {
+    /// Inner → upper (3.7.3, 3.85–3.99): when the force points away from
+    /// the bottom, all of `V_c` is written into the field and an ellipsoid
+    /// fitted to it.
+    ///
+    /// The thesis throws only into an empty field (3.109), so nothing can be
+    /// thrown while any rice is still in the air and a chef's continuous
+    /// tossing is impossible. The granular model throws whenever the pan
+    /// falls away from the rice it holds: the group still in the field flies
+    /// on as outer particles ([`Simulator::release_group`]), keeping its
+    /// world velocity, and the new group takes the field.
+    fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64, pose: &PanPose) -> bool {
+        let Some(field) = self.field.as_ref() else { return false };
+        if !(force.z > 0.0 && self.inner.volume > 0.0) {
             return false;
         }
+        if !field.is_empty() && !(self.world_flight() && self.release_group(pose)) {
+            return false;
+        }
+        let Some(field) = self.field.as_mut() else { return false };
         let p = &self.scene.params;
         let (heights, volume) = self.inner.take_all();
         field.write_columns(&self.inner, &heights, p.delta);
@@ -287,6 +298,28 @@ impl Simulator {
         let ellipsoid = conversion::fit_heightfield(&self.inner, &heights, g, force, dt, p);
         self.upper = Some(UpperMotion { ellipsoid, velocity: Vector3::zeros(), prisms: Vec::new() });
         self.counts.inner_to_upper += 1;
+        true
+    }
+
+    /// The group in the field becomes outer particles, one per field column
+    /// holding rice (at its rice's centre, with the group's world velocity:
+    /// 3.84 for the whole field at once), and the field is emptied. False
+    /// without an outer region.
+    fn release_group(&mut self, pose: &PanPose) -> bool {
+        let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return false };
+        let p = &self.scene.params;
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        let velocity = r * self.upper.as_ref().map_or(Vector3::zeros(), |u| u.velocity) + pose.velocity;
+        let columns = field.columns();
+        let held: f64 = columns.iter().map(|c| c.1).sum();
+        let e_up = field.take_all();
+        // the columns carry exactly what the field held
+        let scale = if held > 0.0 { e_up / held } else { 0.0 };
+        for (at, e) in columns {
+            ps.add(conversion::to_world(at, velocity, e * scale / p.delta, p.particle_radius, (&r, pose.position)));
+            self.counts.upper_to_outer += 1;
+        }
+        self.upper = None;
         true
     }
 
@@ -522,6 +555,23 @@ impl Simulator {
         };
         let (entering, flying): (Vec<Particle>, Vec<Particle>) = ps.list.drain(..).partition(caught);
         ps.list = flying;
+        let entering = if world && !field.is_empty() {
+            // another group holds the field: the particles fly on until they
+            // reach the rice's surface in the pan and land there
+            let (landing, on): (Vec<Particle>, Vec<Particle>) = entering.into_iter().partition(|q| {
+                let at = to_pan(q.position);
+                at.z <= self.inner.surface_at(at.xy()) + q.radius
+            });
+            ps.list.extend(on);
+            for q in &landing {
+                let at = to_pan(q.position).xy();
+                self.inner.deposit(q.volume, at, q.radius.max(self.inner.l), self.scene.params.deposit_height_ratio);
+                self.counts.outer_to_inner += 1;
+            }
+            Vec::new()
+        } else {
+            entering
+        };
         if entering.is_empty() {
             return;
         }
