@@ -50,10 +50,10 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 6] = [
     ("tosses", 1200.0, 0.0, 5, 0),
     // the pan's 20 cm jerk seen through the translation's pull back to rest
     // (0.4 s) both by the rice in the pan and by the particles: 40 % falls out
-    ("throw-out", 719.2, 480.8, 1, 100),
+    ("throw-out", 709.9, 490.1, 1, 100),
     ("flip", 0.0, 1200.0, 1, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 253.1, 946.9, 0, 300),
+    ("shake", 252.6, 947.4, 0, 30),
     ("spin", 1200.0, 0.0, 0, 0),
 ];
 

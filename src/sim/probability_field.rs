@@ -208,10 +208,11 @@ impl ProbabilityField {
         let n_e = self.occupied_count().max(1) as f64;
         let n_t = targets.len() as f64;
         let lambda_dt = ((n_t / n_e) * dt / frame_time).min(700.0);
-        let sinks: Vec<bool> = targets.iter().map(|&t| drain && self.region_of(t).is_some()).collect();
-        let n_s = sinks.iter().filter(|&&s| s).count() as f64;
-        let held: f64 = targets.iter().zip(&sinks).filter(|p| *p.1).map(|(&t, _)| self.e[t]).sum();
-        let moving = (self.e_up - held).max(0.0);
+        let sinks: Vec<usize> =
+            if drain { targets.iter().copied().filter(|&t| self.region_of(t).is_some()).collect() } else { Vec::new() };
+        let n_s = sinks.len() as f64;
+        let waiting: Vec<f64> = sinks.iter().map(|&t| self.e[t]).collect();
+        let moving = (self.e_up - waiting.iter().sum::<f64>()).max(0.0);
         let keep = (-lambda_dt).exp();
         let keep_moving = (-lambda_dt * n_s / n_t).exp();
         let mut bbox = occ;
@@ -219,14 +220,16 @@ impl ProbabilityField {
             bbox = bbox.union(CellBox { lo: self.ijk(t), hi: self.ijk(t) });
         }
         let cells: Vec<usize> = self.cells_in(bbox).collect();
-        let waiting: Vec<f64> = targets.iter().zip(&sinks).map(|(&t, &s)| if s { self.e[t] } else { 0.0 }).collect();
         for &c in &cells {
             self.e[c] *= keep;
         }
         let to_target = if n_t > n_s { moving * (keep_moving - keep) / (n_t - n_s) } else { 0.0 };
+        for &t in targets {
+            self.e[t] += to_target;
+        }
         let to_sink = if n_s > 0.0 { moving * (1.0 - keep_moving) / n_s } else { 0.0 };
-        for ((&t, &s), w) in targets.iter().zip(&sinks).zip(waiting) {
-            self.e[t] = if s { w + to_sink } else { self.e[t] + to_target };
+        for (&t, w) in sinks.iter().zip(waiting) {
+            self.e[t] = w + to_sink;
         }
         self.settle(&cells);
     }

@@ -22,6 +22,13 @@ use super::{contact, conversion, hypersurface, probability_field};
 /// exactly, and no rounding residue is worth resampling the field for.
 const MIN_TURN: f64 = 1e-9;
 
+/// How far (m) the field's contents may lag the turn of the pan at the
+/// field's corner before they are resampled where it took them: 2 mm, an
+/// eighth of a cell at 21²; the wrist's tremor then resamples them about
+/// once in 40 samples instead of at every one (each resampling costs about
+/// as much as the rest of a step with rice in the air).
+pub const CONTENTS_LAG: f64 = 0.002;
+
 /// The upper group's motion state.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UpperMotion {
@@ -38,6 +45,17 @@ pub struct UpperMotion {
     pub velocity: Vector3<f64>,
     /// Prisms laid once the centre left the field (kept until the field is empty).
     pub prisms: Vec<Prism>,
+    /// The pan's turn (`R(−Δθ)`, composed) the field's contents have not
+    /// followed yet (granular model): they are resampled once it would move
+    /// a cell at the field's corner by [`CONTENTS_LAG`].
+    pub contents_turn: Matrix3<f64>,
+}
+
+impl UpperMotion {
+    /// A group starting with `velocity` (relative to the pan, pan frame).
+    fn new(ellipsoid: Ellipsoid, velocity: Vector3<f64>) -> Self {
+        Self { ellipsoid, velocity, prisms: Vec::new(), contents_turn: Matrix3::identity() }
+    }
 }
 
 /// The simulator.
@@ -287,7 +305,7 @@ impl Simulator {
         }
         let g = field.centroid().unwrap_or_else(Vector3::zeros);
         let ellipsoid = conversion::fit_heightfield(&self.inner, &heights, g, force, dt, p);
-        self.upper = Some(UpperMotion { ellipsoid, velocity: Vector3::zeros(), prisms: Vec::new() });
+        self.upper = Some(UpperMotion::new(ellipsoid, Vector3::zeros()));
         self.counts.inner_to_upper += 1;
         true
     }
@@ -320,8 +338,12 @@ impl Simulator {
             up.ellipsoid.rotate_basis(turn);
             if world {
                 start = turn * from;
-                if up.prisms.is_empty() {
-                    field.rotate_contents(turn);
+                up.contents_turn = turn * up.contents_turn;
+                let angle = nalgebra::Rotation3::from_matrix_unchecked(up.contents_turn).angle();
+                let reach = field.l * 0.5 * field.dims.iter().map(|&d| (d * d) as f64).sum::<f64>().sqrt();
+                if up.prisms.is_empty() && angle * reach > CONTENTS_LAG {
+                    field.rotate_contents(&up.contents_turn);
+                    up.contents_turn = Matrix3::identity();
                 }
             }
         }
@@ -561,7 +583,7 @@ impl Simulator {
                 for c in cells {
                     field.add(c, each);
                 }
-                self.upper = Some(UpperMotion { ellipsoid, velocity: mean_v, prisms: Vec::new() });
+                self.upper = Some(UpperMotion::new(ellipsoid, mean_v));
             }
         }
     }
