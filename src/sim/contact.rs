@@ -46,13 +46,7 @@ impl Sweep<'_> {
             return false;
         }
         let now = self.now;
-        let mut v = now.rotation.inverse_transform_vector(&(q.velocity - now.velocity));
-        for n in contact.normals.iter().flatten() {
-            let into = v.dot(n);
-            if into < 0.0 {
-                v -= n * into;
-            }
-        }
+        let v = contact.stop(now.rotation.inverse_transform_vector(&(q.velocity - now.velocity)));
         q.position = now.rotation * end + now.position;
         q.velocity = now.rotation * v + now.velocity;
         true

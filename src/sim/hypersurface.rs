@@ -111,6 +111,19 @@ pub struct Contact {
     pub normals: [Option<Vector3<f64>>; 4],
 }
 
+impl Contact {
+    /// `v` less its component into each surface hit (none bounces).
+    pub fn stop(&self, mut v: Vector3<f64>) -> Vector3<f64> {
+        for n in self.normals.iter().flatten() {
+            let into = v.dot(n);
+            if into < 0.0 {
+                v -= n * into;
+            }
+        }
+        v
+    }
+}
+
 /// The three pan-collision cases (3.22–3.25) for the step `from → to`
 /// (pan frame), repeated until the step crosses no pan surface (at most
 /// eight rounds). Returns the corrected end point and the surfaces hit.

@@ -351,12 +351,7 @@ impl Simulator {
         let to = start + (up.velocity * dt + force * (0.5 * dt * dt)) * p.beta;
         up.velocity += force * dt;
         let (to, contact) = hypersurface::collide(&self.pan, from, to, p.gamma);
-        for n in contact.normals.iter().flatten() {
-            let into = up.velocity.dot(n);
-            if into < 0.0 {
-                up.velocity -= n * into;
-            }
-        }
+        up.velocity = contact.stop(up.velocity);
         up.ellipsoid.centre = to;
         if up.prisms.is_empty() && !field.contains(to) {
             let dir = if (to - from).norm() > 0.0 { to - from } else { up.velocity };
