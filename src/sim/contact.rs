@@ -115,6 +115,19 @@ mod tests {
     }
 
     #[test]
+    fn a_particle_grazing_the_rim_from_outside_stays_outside() {
+        let pan = Pan::thesis();
+        let pose = PanPose::default();
+        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        // it crosses the wall's plane 1 mm below the rim (6.6 cm)
+        let (from, to) = (Vector3::new(0.1725, 0.0, 0.0715), Vector3::new(0.1525, 0.0, 0.0595));
+        assert!(passes_through(&pan, from, to));
+        let mut q = particle(to, Vector3::new(-1.0, 0.0, -0.6));
+        assert!(sweep.meet(from, false, &mut q));
+        assert!(!pan.contains(q.position.xy()) && !passes_through(&pan, from, q.position), "{q:?}");
+    }
+
+    #[test]
     fn above_the_rim_nothing_is_met() {
         let pan = Pan::thesis();
         let pose = PanPose::default();
