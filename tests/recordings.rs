@@ -50,14 +50,14 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
     // leaves while a little is still in the air)
     ("tosses", 1200.0, 0.0, 6, 0),
     // the pan's 20 cm jerk seen through the translation's pull back to rest
-    // (0.4 s) both by the rice in the pan and by the particles: 38 % falls out
-    ("throw-out", 749.7, 450.3, 1, 100),
+    // (0.4 s) both by the rice in the pan and by the particles: 41 % falls out
+    ("throw-out", 706.0, 494.0, 1, 100),
     ("flip", 0.0, 1200.0, 2, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 240.8, 959.2, 0, 300),
+    ("shake", 240.6, 959.4, 0, 30),
     ("spin", 1200.0, 0.0, 0, 0),
     // a chef's toss, three cycles a second for 5 s: a throw every cycle or so, nothing spilled
-    ("chef", 1199.8, 0.2, 16, 600),
+    ("chef", 1199.9, 0.1, 16, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
@@ -65,11 +65,11 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
 const THESIS_TRACES: [(&str, u64, usize); 7] = [
     ("slide", 0x3f3d1f2d2f6e57e1, 1402406),
     ("tosses", 0xe3953229dfa41d2e, 944955),
-    ("throw-out", 0xe3d25ee45fb0e0d6, 620496),
+    ("throw-out", 0xfea0caa8bbd1d6e7, 620434),
     ("flip", 0xfc4a05a96b2510e0, 669741),
-    ("shake", 0x08b876e19e3abce9, 698866),
-    ("spin", 0x99fe4650e4437497, 698457),
-    ("chef", 0x90e63c5484aa6396, 825802),
+    ("shake", 0x117a1d94c013dd25, 698853),
+    ("spin", 0xaa1c5905d866c1e4, 698435),
+    ("chef", 0x4459168718fe1292, 825862),
 ];
 
 fn fnv1a(bytes: &[u8]) -> u64 {

@@ -1,6 +1,8 @@
 //! [`Fusion`]: each sample through the bias learning, the chosen
 //! [`TiltFilter`] and the translation, out as the pan's pose.
 
+use std::collections::VecDeque;
+
 use nalgebra::{UnitQuaternion, Vector3};
 use wiimote::Sample;
 
@@ -49,7 +51,8 @@ pub struct Fusion {
     translation: Translation,
     last_t: Option<f64>,
     last_gyro: Option<Vector3<f64>>,
-    last_rotation: Option<UnitQuaternion<f64>>,
+    /// The yaw-free rotations of the last [`FusionParams::tilt_rate_time`] s.
+    rotations: VecDeque<(f64, UnitQuaternion<f64>)>,
     angular_velocity: Option<Vector3<f64>>,
     last: Option<FusedPose>,
     rejected: u64,
@@ -65,7 +68,7 @@ impl Fusion {
             translation: Translation::default(),
             last_t: None,
             last_gyro: None,
-            last_rotation: None,
+            rotations: VecDeque::new(),
             angular_velocity: None,
             last: None,
             rejected: 0,
@@ -146,7 +149,7 @@ impl Fusion {
         let rotation = pitch_roll_rotation(up);
         let measured = translation::measured(accel, &r);
         self.translation.advance(dt, measured, &self.params);
-        let angular_velocity = self.tilt_velocity(rotation, dt);
+        let angular_velocity = self.tilt_velocity(t, rotation);
         let tr = &self.translation;
         let pose = PanPose {
             rotation,
@@ -159,14 +162,21 @@ impl Fusion {
     }
 
     /// The pan's angular velocity (world, rad/s) from this sample's
-    /// yaw-free rotation and the last one over the samples' own interval, so
-    /// it does not depend on how often the simulator steps between them. A
-    /// sample with no time since the last keeps the last rate.
-    fn tilt_velocity(&mut self, rotation: UnitQuaternion<f64>, dt: f64) -> Option<Vector3<f64>> {
-        if let Some(last) = self.last_rotation.filter(|_| dt > 0.0) {
-            self.angular_velocity = Some((rotation * last.inverse()).scaled_axis() / dt);
+    /// yaw-free rotation and the oldest one of the last
+    /// [`FusionParams::tilt_rate_time`] s (at least the last sample's), over
+    /// the samples' own times, so it does not depend on how often the
+    /// simulator steps between them; the filter's accelerometer corrections,
+    /// which come every [`FusionParams::vqf_acc_period`], are spread over
+    /// the window instead of showing as spikes. A sample with no time since
+    /// the last keeps the last rate.
+    fn tilt_velocity(&mut self, t: f64, rotation: UnitQuaternion<f64>) -> Option<Vector3<f64>> {
+        while self.rotations.len() > 1 && self.rotations.get(1).is_some_and(|r| r.0 <= t - self.params.tilt_rate_time) {
+            self.rotations.pop_front();
         }
-        self.last_rotation = Some(rotation);
+        if let Some(&(t0, r0)) = self.rotations.front().filter(|r| t > r.0) {
+            self.angular_velocity = Some((rotation * r0.inverse()).scaled_axis() / (t - t0));
+        }
+        self.rotations.push_back((t, rotation));
         self.angular_velocity.or(Some(Vector3::zeros()))
     }
 }

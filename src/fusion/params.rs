@@ -126,6 +126,12 @@ pub struct FusionParams {
     /// 0.66° / 1.48°, 0.05 s the same; averaged in the remote's frame
     /// instead, 0.02 s gives 0.81° / 2.62°.
     pub vqf_acc_period: f64,
+    /// The pan's angular velocity (the simulator's tilt rate) is the
+    /// rotation over the last this many seconds (at least one sample). 0.02 s:
+    /// one `vqf_acc_period`, so an accelerometer correction is spread over
+    /// it (over one 10 ms sample a jerk's correction read as 140 °/s and
+    /// set off the transition plate in `throw-out`; spread, 70 °/s).
+    pub tilt_rate_time: f64,
 }
 
 impl Default for FusionParams {
@@ -151,6 +157,7 @@ impl Default for FusionParams {
             bias_known_sigma: 0.3f64.to_radians(),
             vqf_rest_bias: false,
             vqf_acc_period: 0.02,
+            tilt_rate_time: 0.02,
         }
     }
 }

@@ -46,13 +46,7 @@ impl Sweep<'_> {
             return false;
         }
         let now = self.now;
-        let mut v = now.rotation.inverse_transform_vector(&(q.velocity - now.velocity));
-        for n in contact.normals.iter().flatten() {
-            let into = v.dot(n);
-            if into < 0.0 {
-                v -= n * into;
-            }
-        }
+        let v = contact.stop(now.rotation.inverse_transform_vector(&(q.velocity - now.velocity)));
         q.position = now.rotation * end + now.position;
         q.velocity = now.rotation * v + now.velocity;
         true
@@ -118,6 +112,19 @@ mod tests {
         let mut q = particle(at, Vector3::zeros());
         assert!(sweep.meet(at, false, &mut q));
         assert!((q.position.z - 0.024).abs() < 1e-12 && (q.velocity.z - 1.0).abs() < 1e-12, "{q:?}");
+    }
+
+    #[test]
+    fn a_particle_grazing_the_rim_from_outside_stays_outside() {
+        let pan = Pan::thesis();
+        let pose = PanPose::default();
+        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        // it crosses the wall's plane 1 mm below the rim (6.6 cm)
+        let (from, to) = (Vector3::new(0.1725, 0.0, 0.0715), Vector3::new(0.1525, 0.0, 0.0595));
+        assert!(passes_through(&pan, from, to));
+        let mut q = particle(to, Vector3::new(-1.0, 0.0, -0.6));
+        assert!(sweep.meet(from, false, &mut q));
+        assert!(!pan.contains(q.position.xy()) && !passes_through(&pan, from, q.position), "{q:?}");
     }
 
     #[test]

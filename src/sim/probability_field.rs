@@ -8,10 +8,10 @@
 //!
 //! Each cell stores its expected volume `E = E_up·f` (3.6) directly, so
 //! `f = E/E_up` and `E_up = ΣE` (3.7). Work is limited to the bounding box of
-//! occupied cells plus the cells a hypersurface touches, and a step passes
-//! over that box three times (decay, settle, rescale): the count `N_e`
-//! (3.17) and the centroid `G_E` (3.8) are kept up to date as cells change,
-//! not counted again.
+//! occupied cells plus the cells a hypersurface touches, and a step's
+//! relaxation passes over that box once (decay, targets, dust, sums): the
+//! count `N_e` (3.17) and the centroid `G_E` (3.8) are kept up to date as
+//! cells change, not counted again.
 
 use std::iter::StepBy;
 use std::ops::RangeInclusive;
