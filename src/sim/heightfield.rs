@@ -368,7 +368,16 @@ impl Heightfield {
     /// The rice's surface height (m above the bottom) in the cell over the
     /// bottom nearest to `xy` (pan frame); 0 without cells.
     pub fn surface_at(&self, xy: Vector2<f64>) -> f64 {
-        if self.inside_cells.is_empty() { 0.0 } else { self.heights[self.nearest_inside(xy)] }
+        let Some(first) = self.centres.first() else { return 0.0 };
+        let index = |x: f64, o: f64| ((x - o) / self.l).round().clamp(0.0, (self.n - 1) as f64) as usize;
+        let c = index(xy.y, first.y) * self.n + index(xy.x, first.x);
+        if self.inside[c] {
+            self.heights[c]
+        } else if self.inside_cells.is_empty() {
+            0.0
+        } else {
+            self.heights[self.nearest_inside(xy)]
+        }
     }
 
     /// Adds `amount` (m³) as a partial-sphere surface (3.103–3.106) centred at
@@ -376,33 +385,59 @@ impl Heightfield {
     /// scaled to hold exactly `amount` (the thesis rescales the whole field to
     /// `V_c + V_convert` instead, which also shrinks the rice already there).
     pub fn deposit(&mut self, amount: f64, centre: Vector2<f64>, r_c: f64, ratio: f64) {
-        if amount.is_nan() || amount <= 0.0 || self.inside_cells.is_empty() {
-            return;
+        self.deposit_all(&[(amount, centre, r_c)], ratio);
+    }
+
+    /// [`Heightfield::deposit`] for each `(amount, centre, r_c)`, with one
+    /// rescale at the end.
+    pub fn deposit_all(&mut self, deposits: &[(f64, Vector2<f64>, f64)], ratio: f64) {
+        let mut added = 0.0;
+        for &(amount, centre, r_c) in deposits {
+            if amount.is_nan() || amount <= 0.0 || self.inside_cells.is_empty() {
+                continue;
+            }
+            self.add_cap(amount, centre, r_c, ratio);
+            added += amount;
         }
+        if added > 0.0 {
+            self.volume += added;
+            self.rescale();
+        }
+    }
+
+    /// One partial-sphere cap of `amount` (m³), over the cells within `r_c`
+    /// of `centre` (the nearest cell over the bottom when none is).
+    fn add_cap(&mut self, amount: f64, centre: Vector2<f64>, r_c: f64, ratio: f64) {
         let h_c = ratio * r_c;
         let r_sphere = (r_c * r_c + h_c * h_c) / (2.0 * h_c);
         let sin_part = (1.0 - (r_c / r_sphere).powi(2)).max(0.0).sqrt();
         let mut shape: Vec<(usize, f64)> = Vec::new();
-        for &c in &self.inside_cells {
-            let d = (self.centres[c] - centre).norm();
-            if d < r_c {
-                // (3.104–3.105): r'(sin θ_ij − sin θ_part), θ_ij = acos(d / r')
-                let s = (1.0 - (d / r_sphere).powi(2)).max(0.0).sqrt();
-                shape.push((c, r_sphere * (s - sin_part)));
+        let (first, n) = (self.centres.first().map_or(Vector2::zeros(), |c| *c), self.n);
+        let span = |x: f64, o: f64| {
+            let lo = ((x - r_c - o) / self.l).floor().max(0.0) as usize;
+            let hi = (((x + r_c - o) / self.l).ceil().max(0.0) as usize).min(n.saturating_sub(1));
+            lo..=hi
+        };
+        for j in span(centre.y, first.y) {
+            for i in span(centre.x, first.x) {
+                let c = j * n + i;
+                let d = (self.centres[c] - centre).norm();
+                if self.inside[c] && d < r_c {
+                    // (3.104–3.105): r'(sin θ_ij − sin θ_part), θ_ij = acos(d / r')
+                    let s = (1.0 - (d / r_sphere).powi(2)).max(0.0).sqrt();
+                    shape.push((c, r_sphere * (s - sin_part)));
+                }
             }
         }
         let total: f64 = shape.iter().map(|s| s.1).sum();
         if total <= 0.0 {
-            let nearest = self.nearest_inside(centre);
-            shape = vec![(nearest, 1.0)];
+            shape = vec![(self.nearest_inside(centre), 1.0)];
         }
         let total: f64 = shape.iter().map(|s| s.1).sum();
         let k = amount / (total * self.l * self.l);
         for (c, s) in shape {
             self.heights[c] += s * k;
         }
-        self.volume += amount;
-        self.rescale();
     }
 
     fn nearest_inside(&self, p: Vector2<f64>) -> usize {

@@ -135,6 +135,11 @@ pub struct Params {
     /// short of the repose angle come to rest within 2 s on every grid from
     /// 11² to 81² (at 1 m/s some take 3 s).
     pub avalanche_speed: f64,
+    /// Side (m) of the square patches whose rice becomes one particle when a
+    /// group still in the air is released (granular model: 3.109 relaxed).
+    /// 2 cm: about the size of the clumps a chef's toss throws, and at most a
+    /// few hundred particles for the thesis pan on any grid.
+    pub release_patch: f64,
 }
 
 /// Which model moves the rice inside the pan.
@@ -187,6 +192,7 @@ impl Default for Params {
             min_clump_volume: 0.6e-6,
             response_time: 0.05,
             avalanche_speed: 2.0,
+            release_patch: 0.02,
         }
     }
 }
@@ -206,7 +212,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 29] = [
+        let checks: [(&'static str, f64, bool, &'static str); 30] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -250,6 +256,12 @@ impl Params {
                 self.avalanche_speed,
                 self.avalanche_speed > 0.0 && self.avalanche_speed <= 100.0,
                 "0 < avalanche_speed <= 100 m/s",
+            ),
+            (
+                "release_patch",
+                self.release_patch,
+                self.release_patch > 0.0 && self.release_patch <= 0.5,
+                "0 < release_patch <= 0.5 m",
             ),
         ];
         for (name, value, ok, range) in checks {

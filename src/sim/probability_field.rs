@@ -190,6 +190,18 @@ impl ProbabilityField {
         })
     }
 
+    /// The distance (m) from the pan's origin to the farthest corner of the
+    /// occupied box (0 when empty): how far the rice is from the axis of
+    /// any turn of the pan at most.
+    pub fn reach(&self) -> f64 {
+        let Some(b) = self.occupied else { return 0.0 };
+        let corner = |a: usize| {
+            let at = |i: usize| (self.origin[a] + i as f64 * self.l).abs() + 0.5 * self.l;
+            at(b.lo[a]).max(at(b.hi[a]))
+        };
+        Vector3::new(corner(0), corner(1), corner(2)).norm()
+    }
+
     /// Calls `f` on each row of a box (`i` from `lo[0]` to `hi[0]`), with
     /// the row's `j`, `k` and its cells.
     fn rows_in(&mut self, b: CellBox, mut f: impl FnMut(usize, usize, &mut [f64])) {
@@ -369,28 +381,40 @@ impl ProbabilityField {
     /// field turns with the pan (3.21).
     pub fn rotate_contents(&mut self, r: &Matrix3<f64>) {
         let Some(b) = self.occupied else { return };
-        let held: Vec<usize> = self.cells_in(b).filter(|&c| self.e[c] > 0.0).collect();
-        let moved: Vec<(usize, Vector3<f64>, f64)> =
-            held.into_iter().map(|c| (c, r * self.centre(c), std::mem::take(&mut self.e[c]))).collect();
-        let mut bbox: Option<CellBox> = None;
-        for (from, at, amount) in moved {
-            let s = i16::from(self.labels[from]);
-            let corners = self.trilinear(at).map(|(ijk, w)| {
-                let c = self.index(ijk[0], ijk[1], ijk[2]);
-                (c, ijk, if (i16::from(self.labels[c]) - s).abs() <= 1 { w } else { 0.0 })
-            });
-            let reach: f64 = corners.iter().map(|c| c.2).sum();
-            if reach <= 0.0 {
-                self.e[from] += amount;
-                bbox = Some(CellBox::grow(bbox, self.ijk(from)));
-                continue;
+        let mut held = Vec::with_capacity(self.sums.count);
+        self.rows_in(b, |j, k, row| {
+            for (di, e) in row.iter_mut().enumerate().filter(|(_, e)| **e > 0.0) {
+                held.push(([b.lo[0] + di, j, k], std::mem::take(e)));
             }
-            for (c, ijk, w) in corners.into_iter().filter(|c| c.2 > 0.0) {
-                self.e[c] += amount * w / reach;
-                bbox = Some(CellBox::grow(bbox, ijk));
+        });
+        // where r takes cell (i, j, k)'s centre, as a sum of three steps
+        let (at0, steps) = (r * self.origin, [r.column(0) * self.l, r.column(1) * self.l, r.column(2) * self.l]);
+        let (mut lo, mut hi) = ([usize::MAX; 3], [0; 3]);
+        for (ijk, amount) in held {
+            let from = self.index(ijk[0], ijk[1], ijk[2]);
+            let at = at0 + steps[0] * ijk[0] as f64 + steps[1] * ijk[1] as f64 + steps[2] * ijk[2] as f64;
+            let s = i16::from(self.labels[from]);
+            let mut corners = self.trilinear(at);
+            for (c, w) in corners.iter_mut() {
+                let cell = self.index(c[0], c[1], c[2]);
+                if (i16::from(self.labels[cell]) - s).abs() > 1 {
+                    *w = 0.0;
+                }
+            }
+            let reach: f64 = corners.iter().map(|c| c.1).sum();
+            if reach <= 0.0 {
+                corners = [(ijk, 1.0); 8].map(|(c, w)| (c, w / 8.0));
+            }
+            let share = amount / if reach <= 0.0 { 1.0 } else { reach };
+            for (c, w) in corners.iter().filter(|c| c.1 > 0.0) {
+                let cell = self.index(c[0], c[1], c[2]);
+                self.e[cell] += share * w;
+                for a in 0..3 {
+                    (lo[a], hi[a]) = (lo[a].min(c[a]), hi[a].max(c[a]));
+                }
             }
         }
-        self.occupied = bbox;
+        self.occupied = (lo[0] != usize::MAX).then_some(CellBox { lo, hi });
         self.settle();
     }
 
@@ -403,7 +427,8 @@ impl ProbabilityField {
         for a in 0..3 {
             let top = self.dims[a] as f64 - 1.0;
             let x = rel[a].clamp(0.0, top);
-            let lo = x.floor().min((top - 1.0).max(0.0));
+            // x ≥ 0: truncation is the floor
+            let lo = ((x as usize) as f64).min((top - 1.0).max(0.0));
             base[a] = lo as usize;
             frac[a] = (x - lo).min(1.0);
         }
@@ -421,26 +446,27 @@ impl ProbabilityField {
         })
     }
 
-    /// Per field column `(i, j)` holding rice: the centre of its rice (pan
-    /// frame) and what it holds (`ΣE` over the column).
-    pub fn columns(&self) -> Vec<(Vector3<f64>, f64)> {
+    /// The rice in square patches of about `side` metres (whole columns,
+    /// at least one): per patch holding rice, the centre of its rice (pan
+    /// frame) and what it holds (`ΣE`).
+    pub fn patches(&self, side: f64) -> Vec<(Vector3<f64>, f64)> {
         let Some(b) = self.occupied else { return Vec::new() };
-        let mut out = Vec::new();
-        for j in b.lo[1]..=b.hi[1] {
-            for i in b.lo[0]..=b.hi[0] {
-                let (mut e, mut z) = (0.0, 0.0);
-                for k in b.lo[2]..=b.hi[2] {
+        let per = (side / self.l).round().max(1.0) as usize;
+        let across = |a: usize| (b.hi[a] - b.lo[a]) / per + 1;
+        let mut sums = vec![(Vector3::zeros(), 0.0); across(0) * across(1)];
+        for k in b.lo[2]..=b.hi[2] {
+            for j in b.lo[1]..=b.hi[1] {
+                for i in b.lo[0]..=b.hi[0] {
                     let v = self.e[self.index(i, j, k)];
-                    e += v;
-                    z += v * k as f64;
-                }
-                if e > 0.0 {
-                    let c = self.origin + Vector3::new(i as f64, j as f64, z / e) * self.l;
-                    out.push((c, e));
+                    if v > 0.0 {
+                        let patch = &mut sums[(j - b.lo[1]) / per * across(0) + (i - b.lo[0]) / per];
+                        patch.0 += Vector3::new(i as f64, j as f64, k as f64) * v;
+                        patch.1 += v;
+                    }
                 }
             }
         }
-        out
+        sums.into_iter().filter(|p| p.1 > 0.0).map(|(m, e)| (self.origin + m / e * self.l, e)).collect()
     }
 
     /// Removes everything in cells `cells`, returning what they held.

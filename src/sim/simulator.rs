@@ -1,7 +1,7 @@
 //! The simulator: its state and [`Simulator::step`], the thesis's
 //! algorithm stage by stage.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -23,10 +23,11 @@ use super::{contact, conversion, hypersurface, probability_field};
 const MIN_TURN: f64 = 1e-9;
 
 /// How far (m) the field's contents may lag the turn of the pan at the
-/// field's corner before they are resampled where it took them: 2 mm, an
-/// eighth of a cell at 21²; the wrist's tremor then resamples them about
-/// once in 40 samples instead of at every one (each resampling costs about
-/// as much as the rest of a step with rice in the air).
+/// rice farthest from the pan's origin (the corner of the occupied box)
+/// before they are resampled where it took them: 2 mm, an eighth of a cell
+/// at 21²; the wrist's tremor then resamples them about once in 40 samples
+/// instead of at every one (each resampling costs about as much as the rest
+/// of a step with rice in the air).
 pub const CONTENTS_LAG: f64 = 0.002;
 
 /// The upper group's motion state.
@@ -302,7 +303,9 @@ impl Simulator {
         if !(force.z > 0.0 && self.inner.volume > 0.0) {
             return false;
         }
-        if !field.is_empty() && !(self.world_flight() && self.release_group(pose)) {
+        // an empty field, or one whose group could fly on as particles
+        let free = field.is_empty() || (self.world_flight() && self.release_group(pose));
+        if !free {
             return false;
         }
         let Some(field) = self.field.as_mut() else { return false };
@@ -319,16 +322,16 @@ impl Simulator {
         true
     }
 
-    /// The group in the field becomes outer particles, one per field column
-    /// holding rice (at its rice's centre, with the group's world velocity:
-    /// 3.84 for the whole field at once), and the field is emptied. False
-    /// without an outer region.
+    /// The group in the field becomes outer particles, one per patch of
+    /// [`Params::release_patch`] holding rice (at its rice's centre, with the
+    /// group's world velocity: 3.84 for the whole field at once), and the
+    /// field is emptied. False without an outer region.
     fn release_group(&mut self, pose: &PanPose) -> bool {
         let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return false };
         let p = &self.scene.params;
         let r = pose.rotation.to_rotation_matrix().into_inner();
         let velocity = r * self.upper.as_ref().map_or(Vector3::zeros(), |u| u.velocity) + pose.velocity;
-        let columns = field.columns();
+        let columns = field.patches(p.release_patch);
         let held: f64 = columns.iter().map(|c| c.1).sum();
         let e_up = field.take_all();
         // the columns carry exactly what the field held
@@ -371,7 +374,7 @@ impl Simulator {
                 start = turn * from;
                 up.contents_turn = turn * up.contents_turn;
                 let angle = nalgebra::Rotation3::from_matrix_unchecked(up.contents_turn).angle();
-                let reach = field.l * 0.5 * field.dims.iter().map(|&d| (d * d) as f64).sum::<f64>().sqrt();
+                let reach = field.reach();
                 if up.prisms.is_empty() && angle * reach > CONTENTS_LAG {
                     field.rotate_contents(&up.contents_turn);
                     up.contents_turn = Matrix3::identity();
@@ -580,11 +583,11 @@ impl Simulator {
                 at.z <= self.inner.surface_at(at.xy()) + q.radius
             });
             ps.list.extend(on);
-            for q in &landing {
-                let at = to_pan(q.position).xy();
-                self.inner.deposit(q.volume, at, q.radius.max(self.inner.l), self.scene.params.deposit_height_ratio);
-                self.counts.outer_to_inner += 1;
-            }
+            let ratio = self.scene.params.deposit_height_ratio;
+            let deposits: Vec<(f64, Vector2<f64>, f64)> =
+                landing.iter().map(|q| (q.volume, to_pan(q.position).xy(), q.radius.max(self.inner.l))).collect();
+            self.inner.deposit_all(&deposits, ratio);
+            self.counts.outer_to_inner += landing.len() as u64;
             Vec::new()
         } else {
             entering
