@@ -48,7 +48,7 @@ fn tilted_just_short_of_the_repose_angle_coarse_grids_come_to_rest_too() {
     for n in [13, 16] {
         let pose = PanPose::tilted((-23.338f64).to_radians(), 17.667f64.to_radians());
         let mut sim = Simulator::new(scene(n), 5).unwrap();
-        hold(&mut sim, pose, 4.0);
+        hold(&mut sim, pose, 5.0);
         assert!(excess(&sim, &pose) <= nearly_at_repose(&sim), "{n}²: excess {} m", excess(&sim, &pose));
     }
 }
@@ -181,6 +181,13 @@ fn a_bad_repose_angle_is_refused_with_its_key() {
     let s = Scene { params: Params { repose_deg: 95.0, ..Params::default() }, ..Scene::default() };
     let e = Simulator::new(s, 1).err().unwrap().to_string();
     assert!(e.contains("repose_deg") && e.contains("0 < repose_deg < 90"), "{e}");
+    for (params, key) in [
+        (Params { avalanche_speed: 0.0, ..Params::default() }, "avalanche_speed"),
+        (Params { release_patch: -0.01, ..Params::default() }, "release_patch"),
+    ] {
+        let e = Simulator::new(Scene { params, ..Scene::default() }, 1).err().unwrap().to_string();
+        assert!(e.contains(key) && e.contains(&format!("< {key} <=")), "{e}");
+    }
 }
 
 fn random_force() -> impl Strategy<Value = Vector3<f64>> {
@@ -227,7 +234,7 @@ proptest! {
         let mut sim = Simulator::new(scene(n), 5).unwrap();
         // avalanches run at `avalanche_speed`: tilted just short of the
         // repose angle the rice above the low rim pours out over seconds
-        hold(&mut sim, pose, 4.0);
+        hold(&mut sim, pose, 5.0);
         let t = sim.totals();
         prop_assert!((t.sum() - 1.2e-3).abs() <= 1e-12 * 1.2e-3, "{:?}", t);
         prop_assert!(sim.inner.heights.iter().all(|h| h.is_finite() && *h >= 0.0));

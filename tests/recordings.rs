@@ -68,7 +68,7 @@ const THESIS_TRACES: [(&str, u64, usize); 7] = [
     ("throw-out", 0xfea0caa8bbd1d6e7, 620434),
     ("flip", 0xfc4a05a96b2510e0, 669741),
     ("shake", 0x117a1d94c013dd25, 698853),
-    ("spin", 0xaa1c5905d866c1e4, 698435),
+    ("spin", 0x338d730567f03a71, 698445),
     ("chef", 0x4459168718fe1292, 825862),
 ];
 

@@ -68,10 +68,15 @@ impl AccelMean {
 
     /// Takes one sample's reading (if any); the mean once `every` samples
     /// have passed and at least one gave a reading.
-    fn take(&mut self, accel: Option<Vector3<f64>>, gyro_frame: &UnitQuaternion<f64>) -> Option<Vector3<f64>> {
+    fn take(
+        &mut self,
+        accel: Option<Vector3<f64>>,
+        gyro_frame: impl Fn() -> UnitQuaternion<f64>,
+    ) -> Option<Vector3<f64>> {
         if self.every == 1 {
             return accel;
         }
+        let gyro_frame = gyro_frame();
         self.samples += 1;
         if let Some(a) = accel {
             self.sum += gyro_frame * a;
@@ -164,9 +169,12 @@ impl VqfCore {
             let w = w - bias;
             self.filter.update_gyr_with_ts([w.x, w.y, w.z], input.dt);
         }
-        let q = self.filter.quat_3d();
-        let gyro_frame = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3));
-        if let Some(a) = self.pending.take(input.accel, &gyro_frame) {
+        let filter = &self.filter;
+        let gyro_frame = || {
+            let q = filter.quat_3d();
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(q.0, q.1, q.2, q.3))
+        };
+        if let Some(a) = self.pending.take(input.accel, gyro_frame) {
             self.filter.update_acc([a.x * GRAVITY, a.y * GRAVITY, a.z * GRAVITY]);
         }
     }
@@ -273,5 +281,44 @@ impl TiltFilter for ClippedVqf {
 
     fn bias_converged(&self) -> bool {
         self.core.as_ref().is_some_and(|c| c.converged)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_accelerometer_is_averaged_in_the_gyro_s_frame() {
+        let p = FusionParams { vqf_acc_period: 0.02, ..FusionParams::default() };
+        let mut mean = AccelMean::new(0.01, &p);
+        assert_eq!(mean.every, 2);
+        // gravity fixed in the world while the remote turns 20° between samples
+        let g = Vector3::z();
+        let q1 = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.3);
+        let q2 = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.3 + 20f64.to_radians());
+        let (a1, a2) = (q1.inverse_transform_vector(&g), q2.inverse_transform_vector(&g));
+        assert_eq!(mean.take(Some(a1), || q1), None);
+        let m = mean.take(Some(a2), || q2).unwrap();
+        assert!((q2 * m - g).norm() < 1e-12, "{m:?}");
+        // the remote-frame mean would lag the turn by half of it
+        assert!((q2 * ((a1 + a2) / 2.0)).angle(&g) > 9f64.to_radians());
+    }
+
+    #[test]
+    fn samples_without_a_reading_are_left_out_of_the_mean() {
+        let p = FusionParams { vqf_acc_period: 0.03, ..FusionParams::default() };
+        let mut mean = AccelMean::new(0.01, &p);
+        let q = UnitQuaternion::identity();
+        let a = Vector3::new(0.1, 0.0, 1.0);
+        assert_eq!(mean.take(None, || q), None);
+        assert_eq!(mean.take(Some(a), || q), None);
+        assert!((mean.take(None, || q).unwrap() - a).norm() < 1e-15);
+        for _ in 0..2 {
+            assert_eq!(mean.take(None, || q), None);
+        }
+        assert_eq!(mean.take(None, || q), None, "three samples, none with a reading");
+        let every_sample = AccelMean::new(0.01, &FusionParams { vqf_acc_period: 0.0, ..FusionParams::default() });
+        assert_eq!(every_sample.every, 1);
     }
 }

@@ -170,7 +170,9 @@ impl Fusion {
     /// the window instead of showing as spikes. A sample with no time since
     /// the last keeps the last rate.
     fn tilt_velocity(&mut self, t: f64, rotation: UnitQuaternion<f64>) -> Option<Vector3<f64>> {
-        while self.rotations.len() > 1 && self.rotations.get(1).is_some_and(|r| r.0 <= t - self.params.tilt_rate_time) {
+        // the latest sample at least the window old (to rounding) starts it
+        let start = t - self.params.tilt_rate_time + 1e-9;
+        while self.rotations.len() > 1 && self.rotations.get(1).is_some_and(|r| r.0 <= start) {
             self.rotations.pop_front();
         }
         if let Some(&(t0, r0)) = self.rotations.front().filter(|r| t > r.0) {
@@ -189,6 +191,26 @@ mod tests {
 
     fn sample(t: f64, accel: [f64; 3], gyro: Option<[f64; 3]>) -> Sample {
         Sample::from_values(t, accel, gyro)
+    }
+
+    /// A turn at 70 °/s whose orientation arrives in 1.4° jumps every
+    /// second 10 ms sample (a filter correcting at 50 Hz): the rate over
+    /// 20 ms is the turn's, over one sample it spikes to twice it.
+    #[test]
+    fn the_tilt_rate_spreads_corrections_over_its_window() {
+        let rates = |window: f64| {
+            let mut f = Fusion::new(FusionParams { tilt_rate_time: window, ..FusionParams::default() }, None);
+            (0..20)
+                .map(|k| {
+                    let angle = (k / 2 * 2) as f64 * 0.7f64.to_radians();
+                    let r = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), angle);
+                    f.tilt_velocity(k as f64 * 0.01, r).unwrap().norm().to_degrees()
+                })
+                .skip(3)
+                .collect::<Vec<_>>()
+        };
+        assert!(rates(0.02).iter().all(|r| (r - 70.0).abs() < 1e-6), "{:?}", rates(0.02));
+        assert!(rates(0.0).iter().any(|r| (r - 140.0).abs() < 1e-6), "{:?}", rates(0.0));
     }
 
     #[test]

@@ -64,6 +64,16 @@ impl Granular {
         4 * hf.n + 16
     }
 
+    /// The whole sweeps this step may take: `allowance` more than the last
+    /// step left, so the fraction carries over and the sweeps per simulated
+    /// second do not depend on the step; of what a pile at rest left unused
+    /// at most one sweep is kept; never more than `cap`. The caller takes
+    /// what it used from [`Granular::budget`].
+    fn sweeps_due(&mut self, allowance: f64, cap: usize) -> usize {
+        self.budget = self.budget.min(1.0) + allowance;
+        (self.budget.floor() as usize).min(cap)
+    }
+
     /// Settles the heightfield toward the repose angle under `force`, at
     /// most `max` sweeps; returns the sweeps taken.
     pub fn settle(&self, hf: &mut Heightfield, force: Vector3<f64>, params: &Params, max: usize) -> usize {
@@ -101,9 +111,7 @@ impl Granular {
         if self.settled.as_ref().is_some_and(|(f, h)| *f == force && *h == hf.heights) {
             return Vec::new();
         }
-        let allowance = params.avalanche_speed * dt / hf.l;
-        self.budget = (self.budget + allowance).min(allowance.max(1.0)).min(Self::max_sweeps(hf) as f64);
-        let max = self.budget.floor() as usize;
+        let max = self.sweeps_due(params.avalanche_speed * dt / hf.l, Self::max_sweeps(hf));
         let mut sweeps = self.settle(hf, force, params, max);
         let spills = self.spill(hf, Some(force));
         if !spills.is_empty() {
@@ -137,4 +145,42 @@ impl Granular {
 /// the thesis's `F_b` is used unchanged.
 pub fn driving_force(gradient: nalgebra::Vector2<f64>, force: Vector3<f64>) -> nalgebra::Vector2<f64> {
     if force.z >= 0.0 { force.xy() } else { force.xy() + gradient * force.z }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn granular() -> Granular {
+        let pan = Pan::thesis();
+        let hf = Heightfield::new(&pan, 21, false);
+        Granular::for_model(Model::Granular, &pan, &hf, &Params::default()).unwrap()
+    }
+
+    #[test]
+    fn the_repose_sweeps_per_second_do_not_depend_on_the_step() {
+        // a pile that keeps moving uses every sweep it is allowed
+        let (speed, l) = (2.0, 0.0155);
+        for dt in [1.0 / 120.0, 1.0 / 240.0, 1.0f64 / 960.0] {
+            let mut g = granular();
+            let mut total = 0;
+            for _ in 0..(1.0 / dt).round() as usize {
+                let n = g.sweeps_due(speed * dt / l, 1000);
+                g.budget -= n as f64;
+                total += n;
+            }
+            let per_second = speed / l;
+            assert!((total as f64 - per_second).abs() <= 1.0, "dt {dt}: {total} sweeps in 1 s, {per_second:.1} due");
+        }
+    }
+
+    #[test]
+    fn a_pile_at_rest_does_not_save_sweeps_for_later() {
+        let mut g = granular();
+        for _ in 0..100 {
+            g.sweeps_due(0.3, 1000);
+        }
+        assert_eq!(g.sweeps_due(0.3, 1000), 1, "at most one sweep held back");
+        assert_eq!(g.sweeps_due(50.0, 7), 7, "capped");
+    }
 }

@@ -402,10 +402,9 @@ impl ProbabilityField {
                 }
             }
             let reach: f64 = corners.iter().map(|c| c.1).sum();
-            if reach <= 0.0 {
-                corners = [(ijk, 1.0); 8].map(|(c, w)| (c, w / 8.0));
-            }
-            let share = amount / if reach <= 0.0 { 1.0 } else { reach };
+            // no cell the rule lets it reach: the rice stays where it was
+            let (corners, share) =
+                if reach > 0.0 { (&corners[..], amount / reach) } else { (&[(ijk, 1.0)][..], amount) };
             for (c, w) in corners.iter().filter(|c| c.1 > 0.0) {
                 let cell = self.index(c[0], c[1], c[2]);
                 self.e[cell] += share * w;
@@ -654,6 +653,23 @@ mod tests {
         assert_eq!(f.region_of(f.index(5, 5, 22)), Some(5));
         assert_eq!(f.region_of(f.index(0, 0, 0)), Some(0)); // edges go to the first face
         assert_eq!(f.region_of(f.index(5, 5, 5)), None);
+    }
+
+    #[test]
+    fn patches_hold_the_field_s_rice_in_few_particles() {
+        let (_, _, mut f) = field();
+        for (i, j, k) in [(3, 3, 2), (4, 3, 5), (15, 16, 3), (16, 16, 4), (11, 11, 11)] {
+            f.add(f.index(i, j, k), 1e-6 * (i + k) as f64);
+        }
+        let columns = f.patches(0.0);
+        let patches = f.patches(0.03);
+        assert_eq!(columns.len(), 5, "one per column");
+        assert_eq!(patches.len(), 3, "two cells apart share a 3 cm patch");
+        for list in [&columns, &patches] {
+            assert!((list.iter().map(|p| p.1).sum::<f64>() - f.e_up).abs() < 1e-18);
+            let moment: Vector3<f64> = list.iter().map(|p| p.0 * p.1).sum();
+            assert!((moment / f.e_up - f.centroid().unwrap()).norm() < 1e-12);
+        }
     }
 
     #[test]
