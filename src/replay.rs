@@ -261,8 +261,14 @@ impl std::fmt::Display for ReplaySummary {
         let c = &r.conversions;
         write!(
             f,
-            "conversions: inner→upper {}, upper→inner {}, upper→outer {} particles, outer→upper {} particles, in the air when more was thrown {} particles, outer→inner {} particles",
-            c.inner_to_upper, c.upper_to_inner, c.upper_to_outer, c.outer_to_upper, c.group_to_outer, c.outer_to_inner
+            "conversions: inner→upper {}, upper→inner {}, upper→outer {} particles, outer→upper {} particles, in the air when more was thrown {} particles, outer→inner {} particles, inner→outer {} particles",
+            c.inner_to_upper,
+            c.upper_to_inner,
+            c.upper_to_outer,
+            c.outer_to_upper,
+            c.group_to_outer,
+            c.outer_to_inner,
+            c.inner_to_outer
         )?;
         for w in &self.file_warnings {
             write!(f, "\nwarning: {w}")?;

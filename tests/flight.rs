@@ -5,10 +5,11 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use chahan::app::report::{MIN_TOSS_HEIGHT, TossLog};
 use chahan::pipeline::Pipeline;
 use chahan::replay::{Prepared, ReplayOptions};
-use chahan::sim::Simulator;
 use chahan::sim::pan::{GRAVITY, PanPose, pitch_roll};
+use chahan::sim::{Scene, Simulator};
 use common::*;
 use nalgebra::Vector3;
 
@@ -67,9 +68,14 @@ fn rice_released_at_rest_with_the_pan_flies_as_a_free_particle_until_it_is_caugh
     let dt = 1.0 / 240.0;
     let g = Vector3::new(0.0, 0.0, -GRAVITY);
     // per flight: where and when it left the pan, and how it has done so far
-    let (mut release, mut worst, mut flown) = (None, 0.0f64, 0.0f64);
+    let (mut release, mut worst, mut flown, mut throws) = (None, 0.0f64, 0.0f64, 0);
     replay_steps("tosses", dt, &mut |p| {
         let sim = p.sim();
+        // a new throw (the last group flies on as particles) starts afresh
+        if sim.conversions().inner_to_upper != throws {
+            throws = sim.conversions().inner_to_upper;
+            release = None;
+        }
         let gamma = sim.scene().params.gamma;
         // caught: the centre is back at the bottom (3.22 puts it γ above)
         let flying = group_in_world(sim).filter(|_| sim.upper.as_ref().unwrap().ellipsoid.centre.z > 2.0 * gamma);
@@ -158,9 +164,14 @@ fn rolled_toss(roll_deg: f64, t: f64) -> PanPose {
 /// The largest distance (m) of the rice's centre of mass from the free-fall
 /// parabola of its launch, while nearly all of it flies (in the field, or as
 /// particles where the turning field leaves it) and the group is clear of
-/// the pan (4 cm above its bottom).
+/// the pan (4 cm above its bottom). The grains' scatter is off: over half a
+/// second of flight it spreads the group ±5 cm in height, and the rolled
+/// pan's rim then meets its lowest grains, which is right but is not what
+/// this measures (the frame the rice flies in).
 fn distance_to_free_fall(roll_deg: f64) -> f64 {
-    let mut sim = sim_with_dt(1.0 / 240.0);
+    let mut scene = Scene { dt: 1.0 / 240.0, ..Scene::default() };
+    scene.params.launch_scatter = 0.0;
+    let mut sim = Simulator::new(scene, 7).unwrap();
     let dt = sim.scene().dt;
     let g = Vector3::new(0.0, 0.0, -GRAVITY);
     let (mut launch, mut worst, mut flown) = (None, 0.0f64, 0.0);
@@ -193,4 +204,64 @@ fn a_roll_of_the_pan_in_mid_flight_leaves_the_rice_on_its_parabola() {
     let rolled = distance_to_free_fall(30.0);
     println!("distance to free fall: level {level:.4} m, rolled 30° {rolled:.4} m");
     assert!(rolled <= level + 0.002, "rolled {rolled} m vs level {level} m");
+}
+
+/// A toss 3 cm high (up at 1.5 g for 0.05 s, braked at 3 g) with the pan
+/// moving sideways at `side` m/s until just after the throw and braked to
+/// rest in 30 ms: the rice flies on sideways and comes down away from where
+/// it was thrown.
+fn side_toss(side: f64, t: f64) -> PanPose {
+    let v = 1.5 * GRAVITY * 0.05;
+    let mut pose = vertical(0.2, &[(0.05, 1.5 * GRAVITY), (v / (3.0 * GRAVITY), -3.0 * GRAVITY)], t);
+    let (stop, brake) = (0.26, 0.03);
+    let s = ((t - stop) / brake).clamp(0.0, 1.0);
+    pose.position.x = side * (t.min(stop) + brake * (s - 0.5 * s * s));
+    pose.velocity.x = side * (1.0 - s);
+    pose.acceleration.x = if (stop..stop + brake).contains(&t) { -side / brake } else { 0.0 };
+    pose
+}
+
+/// [`side_toss`] at `dt` on `n²` cells of a third of the rice heaped in a
+/// mound 8 cm across in the middle of the pan (so that where it comes down
+/// lies within the pan): its log and the simulator at the end.
+fn logged_toss(n: usize, dt: f64, side: f64) -> (TossLog, Simulator) {
+    let scene = Scene { dt, heightfield_cells: n, field_layers: n + 2, rice_volume: 4e-4, ..Scene::default() };
+    let ratio = scene.params.deposit_height_ratio;
+    let mut sim = Simulator::new(scene, 7).unwrap();
+    let (_, volume) = sim.inner.take_all();
+    sim.inner.deposit(volume, nalgebra::Vector2::zeros(), 0.08, ratio);
+    let mut log = TossLog::default();
+    for k in 0..(1.0 / dt).round() as usize {
+        sim.step(&side_toss(side, k as f64 * dt));
+        log.observe(&sim);
+    }
+    (log, sim)
+}
+
+#[test]
+fn a_toss_spreads_in_height_as_it_flies_and_lands_where_it_comes_down() {
+    for (n, dt) in [(21, 1.0 / 240.0), (41, 1.0 / 240.0), (21, 1.0 / 960.0)] {
+        let (log, sim) = logged_toss(n, dt, 0.3);
+        let tosses: Vec<_> = log.scored(4e-4, 0.5).collect();
+        assert_eq!(tosses.len(), 1, "{n}² at {dt}: {:?}", log.tosses);
+        let toss = tosses[0];
+        let growth = toss.spread_growth().unwrap();
+        let offset = toss.landing_offset().unwrap_or_else(|| panic!("{toss:?} {:?}", sim.totals()));
+        println!(
+            "{n}² at 1/{:.0} s: rose {:.3} m, spread {:.4} → {:.4} m (×{growth:.2}), landed {offset:.4} m from the parabola",
+            1.0 / dt,
+            toss.rise(),
+            toss.launch_spread,
+            toss.apex.unwrap().2,
+        );
+        assert!(toss.rise() > 4.0 * MIN_TOSS_HEIGHT);
+        assert!(growth >= 1.5, "{n}² at {dt}: the spread grew ×{growth}");
+        assert!(offset <= 0.01, "{n}² at {dt}: landed {offset} m off");
+        // the footprint: the rice lies where the parabola came down (the
+        // pan stopped under it), not where it was thrown from
+        let (centroid, meets) = (sim.inner.centroid().unwrap(), toss.meets_pan.unwrap());
+        assert!(meets.x > 0.02, "the parabola meets the pan {meets:?} from its centre");
+        assert!((centroid - meets).norm() < 0.01, "{centroid:?} vs {meets:?}");
+        assert!(sim.totals().spilled < 1e-9, "{:?}", sim.totals());
+    }
 }

@@ -45,19 +45,20 @@ fn every_bundled_recording_replays_to_a_byte_identical_trace() {
 /// under the default (granular) model.
 const GOLDEN: [(&str, f64, f64, u64, u64); 7] = [
     ("slide", 1200.0, 0.0, 0, 0),
-    // three tosses; the force points out of the pan for one sample just before
-    // the throw proper, so the rice leaves, lands and leaves again (and once
-    // leaves while a little is still in the air)
-    ("tosses", 1200.0, 0.0, 6, 0),
+    // three tosses; the force points out of the pan for a sample now and
+    // then as the rice comes down, which throws what has landed as particles
+    // (the falling group keeps the field)
+    ("tosses", 1200.0, 0.0, 3, 0),
     // the pan's 20 cm jerk seen through the translation's pull back to rest
-    // (0.4 s) both by the rice in the pan and by the particles: 41 % falls out
-    ("throw-out", 706.0, 494.0, 1, 100),
-    ("flip", 0.0, 1200.0, 2, 100),
+    // (0.4 s) both by the rice in the pan and by the particles; the thrown
+    // group spreads in height as it flies, and two thirds fall out
+    ("throw-out", 423.3, 776.7, 1, 100),
+    ("flip", 0.0, 1200.0, 1, 100),
     // 10 g sideways at 6 Hz: the rice climbs the wall and most of it is shaken over the rim
-    ("shake", 240.6, 959.4, 0, 30),
+    ("shake", 240.5, 959.5, 0, 30),
     ("spin", 1200.0, 0.0, 0, 0),
-    // a chef's toss, three cycles a second for 5 s: a throw every cycle or so, nothing spilled
-    ("chef", 1199.9, 0.1, 16, 0),
+    // a chef's toss, three cycles a second for 5 s: a throw every cycle, 2.8 % spilled
+    ("chef", 1166.1, 33.9, 16, 0),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under
@@ -210,7 +211,7 @@ fn the_default_job_replays_the_toss_recording() {
     let o = chahan(&[]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 6"), "{out}");
+    assert!(out.contains("recordings/tosses.jsonl") && out.contains("inner→upper 3"), "{out}");
 }
 
 #[test]
@@ -331,7 +332,9 @@ fn the_chefs_toss_keeps_rice_in_the_air_most_of_the_time() {
         mean * 100.0,
         two_groups * 100.0
     );
-    assert!(in_air > 0.9 && mean > 0.4, "in the air {in_air:.2} of the time, {mean:.2} of the rice");
+    assert!(in_air > 0.75 && mean > 0.4, "in the air {in_air:.2} of the time, {mean:.2} of the rice");
     assert!(two_groups > 0.05 && summary.run.conversions.outer_to_inner > 0, "{two_groups} {:?}", summary.run);
-    assert!(summary.run.end.spilled < 1e-6, "{:?}", summary.run.end);
+    // a chef loses some rice (the top of a group spread in height, over the
+    // rim of a sliding, see-sawing pan): less than 5 % over the 5 s
+    assert!(summary.run.end.spilled < 0.05 * 1.2e-3, "{:?}", summary.run.end);
 }

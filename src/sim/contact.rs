@@ -31,9 +31,26 @@ pub struct Sweep<'a> {
     pub now: &'a PanPose,
     /// How far off a surface a particle is put (m), `γ` (3.22–3.25).
     pub gap: f64,
+    /// [`Pan::inscribed_radius`], less `gap`.
+    clear_radius: f64,
 }
 
-impl Sweep<'_> {
+impl<'a> Sweep<'a> {
+    /// The sweep of `pan` from pose `last` to `now`, particles put `gap` off it.
+    pub fn new(pan: &'a Pan, last: &'a PanPose, now: &'a PanPose, gap: f64) -> Self {
+        Self { pan, last, now, gap, clear_radius: pan.inscribed_radius() - gap }
+    }
+
+    /// Whether the path `a → b` (pan frame) is clear of the shell without
+    /// testing its faces: both ends over the bottom within the inscribed
+    /// circle (the path then stays there: it is convex), or both above the rim.
+    fn clear(&self, a: Vector3<f64>, b: Vector3<f64>) -> bool {
+        let r2 = self.clear_radius.max(0.0).powi(2);
+        let over_bottom = |p: Vector3<f64>| p.z > self.gap && p.xy().norm_squared() < r2;
+        let above_rim = |p: Vector3<f64>| p.z > self.pan.height + self.gap;
+        (over_bottom(a) && over_bottom(b)) || (above_rim(a) && above_rim(b))
+    }
+
     /// Resolves `q`'s step from `before` (world, at the start of the step;
     /// `fresh`: made during this step, so already at the end pose). Returns
     /// whether it met the pan.
@@ -41,6 +58,9 @@ impl Sweep<'_> {
         let from = if fresh { self.now } else { self.last };
         let a = from.rotation.inverse_transform_vector(&(before - from.position));
         let b = self.to_pan(q.position);
+        if self.clear(a, b) {
+            return false;
+        }
         let (end, contact) = hypersurface::collide(self.pan, a, b, self.gap);
         if contact.normals[0].is_none() {
             return false;
@@ -80,7 +100,7 @@ mod tests {
     fn a_particle_rising_under_the_pan_stops_at_its_underside() {
         let pan = Pan::thesis();
         let pose = PanPose::default();
-        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        let sweep = Sweep::new(&pan, &pose, &pose, 0.004);
         let mut q = particle(Vector3::new(0.0, 0.0, 0.01), Vector3::new(0.0, 0.0, 2.0));
         assert!(sweep.meet(Vector3::new(0.0, 0.0, -0.01), false, &mut q));
         assert!((q.position.z + 0.004).abs() < 1e-12, "{:?}", q.position);
@@ -91,7 +111,7 @@ mod tests {
     fn a_particle_flying_at_the_wall_from_outside_slides_down_it() {
         let pan = Pan::thesis();
         let pose = PanPose::default();
-        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        let sweep = Sweep::new(&pan, &pose, &pose, 0.004);
         let mut q = particle(Vector3::new(0.15, 0.0, 0.03), Vector3::new(-1.0, 0.0, -0.5));
         assert!(sweep.meet(Vector3::new(0.2, 0.0, 0.04), false, &mut q));
         assert!(q.position.x > 0.16 && q.velocity.x.abs() < 0.01, "{q:?}");
@@ -107,7 +127,7 @@ mod tests {
             velocity: Vector3::new(0.0, 0.0, 1.0),
             ..PanPose::default()
         };
-        let sweep = Sweep { pan: &pan, last: &last, now: &now, gap: 0.004 };
+        let sweep = Sweep::new(&pan, &last, &now, 0.004);
         let at = Vector3::new(0.05, 0.0, 0.01);
         let mut q = particle(at, Vector3::zeros());
         assert!(sweep.meet(at, false, &mut q));
@@ -118,7 +138,7 @@ mod tests {
     fn a_particle_grazing_the_rim_from_outside_stays_outside() {
         let pan = Pan::thesis();
         let pose = PanPose::default();
-        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        let sweep = Sweep::new(&pan, &pose, &pose, 0.004);
         // it crosses the wall's plane 1 mm below the rim (6.6 cm)
         let (from, to) = (Vector3::new(0.1725, 0.0, 0.0715), Vector3::new(0.1525, 0.0, 0.0595));
         assert!(passes_through(&pan, from, to));
@@ -131,7 +151,7 @@ mod tests {
     fn above_the_rim_nothing_is_met() {
         let pan = Pan::thesis();
         let pose = PanPose::default();
-        let sweep = Sweep { pan: &pan, last: &pose, now: &pose, gap: 0.004 };
+        let sweep = Sweep::new(&pan, &pose, &pose, 0.004);
         let mut q = particle(Vector3::new(0.1, 0.0, 0.1), Vector3::new(-1.0, 0.0, 0.0));
         assert!(!sweep.meet(Vector3::new(0.2, 0.0, 0.1), false, &mut q));
     }

@@ -106,8 +106,9 @@ pub fn fit_heightfield(
 
 /// What upper → inner takes (3.101–3.103): the expectation in the cells at
 /// or below the heightfield's surface, with its centroid projected on the
-/// bottom and its spread (for the deposit's radius).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// bottom, its spread (for the deposit's radius) and how much came down
+/// over each heightfield cell.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Landing {
     /// Expected volume taken (m³ × δ).
     pub taken: f64,
@@ -115,24 +116,31 @@ pub struct Landing {
     pub centre: Vector2<f64>,
     /// RMS distance of the taken expectation from `o_c` (m).
     pub spread: f64,
+    /// Per heightfield cell, the expectation taken above it (m³ × δ).
+    pub columns: Vec<(usize, f64)>,
 }
 
-/// Takes the expectation below the heightfield surface out of the field.
-pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield) -> Option<Landing> {
+/// Takes `fraction` (at most 1; 1 is the thesis) of the expectation below
+/// the heightfield surface out of the field.
+pub fn take_landing(field: &mut ProbabilityField, hf: &Heightfield, fraction: f64) -> Option<Landing> {
     let mut cells = Vec::new();
-    let mut per_column = Vec::new();
+    let mut columns = Vec::new();
     for (hc, col) in field.cells_below_surface(hf) {
         let sum: f64 = col.clone().map(|c| field.e[c]).sum();
         if sum > 0.0 {
-            per_column.push((sum, hf.centres[hc]));
+            columns.push((hc, sum));
             cells.extend(col);
         }
     }
-    let centre = weighted_centroid(per_column.iter().copied())?;
-    let total: f64 = per_column.iter().map(|c| c.0).sum();
-    let spread = (per_column.iter().map(|(w, m)| w * (m - centre).norm_squared()).sum::<f64>() / total).sqrt();
-    let taken = field.take(&cells);
-    (taken > 0.0).then_some(Landing { taken, centre, spread })
+    let centre = weighted_centroid(columns.iter().map(|&(hc, w)| (w, hf.centres[hc])))?;
+    let total: f64 = columns.iter().map(|c| c.1).sum();
+    let spread =
+        (columns.iter().map(|&(hc, w)| w * (hf.centres[hc] - centre).norm_squared()).sum::<f64>() / total).sqrt();
+    let taken = field.take_part(&cells, fraction);
+    // the columns carry exactly what was taken
+    let scale = taken / total;
+    columns.iter_mut().for_each(|c| c.1 *= scale);
+    (taken > 0.0).then_some(Landing { taken, centre, spread, columns })
 }
 
 /// How many particles one conversion region makes per frame (3.84): 1 to

@@ -13,7 +13,7 @@
 //! stable for any `dt`, keeps heights ≥ 0 and conserves `V_c` exactly, and
 //! halving `dt` converges to the same motion.
 
-use nalgebra::Vector2;
+use nalgebra::{Vector2, Vector3};
 use rand::Rng;
 
 use super::pan::Pan;
@@ -405,6 +405,29 @@ impl Heightfield {
         }
     }
 
+    /// Adds each `(cell, amount)` (m³) to the column of that cell, where it
+    /// came down (cells outside the bottom give theirs to the nearest one
+    /// inside, an index off the grid to the one nearest the pan's centre),
+    /// with one rescale at the end.
+    pub fn deposit_columns(&mut self, columns: &[(usize, f64)]) {
+        let mut added = 0.0;
+        for &(c, amount) in columns {
+            if amount.is_nan() || amount <= 0.0 || self.inside_cells.is_empty() {
+                continue;
+            }
+            let c = match self.inside.get(c) {
+                Some(true) => c,
+                _ => self.nearest_inside(self.centres.get(c).copied().unwrap_or_else(Vector2::zeros)),
+            };
+            self.heights[c] += amount / (self.l * self.l);
+            added += amount;
+        }
+        if added > 0.0 {
+            self.volume += added;
+            self.rescale();
+        }
+    }
+
     /// One partial-sphere cap of `amount` (m³), over the cells within `r_c`
     /// of `centre` (the nearest cell over the bottom when none is).
     fn add_cap(&mut self, amount: f64, centre: Vector2<f64>, r_c: f64, ratio: f64) {
@@ -443,6 +466,26 @@ impl Heightfield {
     fn nearest_inside(&self, p: Vector2<f64>) -> usize {
         let dist = |c: &usize| (self.centres[*c] - p).norm_squared();
         self.inside_cells.iter().copied().min_by(|a, b| dist(a).total_cmp(&dist(b))).unwrap_or(0)
+    }
+
+    /// The rice in square patches of about `side` metres (whole cells, at
+    /// least one): per patch holding rice, the centre of its rice (pan
+    /// frame, half its height up) and its volume (m³).
+    pub fn patches(&self, side: f64) -> Vec<(Vector3<f64>, f64)> {
+        let per = (side / self.l).round().max(1.0) as usize;
+        let across = self.n.div_ceil(per);
+        let mut sums = vec![(Vector3::zeros(), 0.0); across * across];
+        for &c in &self.inside_cells {
+            let v = self.heights[c] * self.l * self.l;
+            if v > 0.0 {
+                let (i, j) = (c % self.n, c / self.n);
+                let at = self.centres[c];
+                let patch = &mut sums[j / per * across + i / per];
+                patch.0 += Vector3::new(at.x, at.y, self.heights[c] / 2.0) * v;
+                patch.1 += v;
+            }
+        }
+        sums.into_iter().filter(|p| p.1 > 0.0).map(|(m, v)| (m / v, v)).collect()
     }
 
     /// Empties the heightfield, returning its heights and volume (inner → upper).
@@ -503,6 +546,35 @@ mod tests {
     fn square_pan() -> Pan {
         let v = |x, y| Vector2::new(x, y);
         Pan::new(&[v(-0.1, -0.1), v(0.1, -0.1), v(0.1, 0.1), v(-0.1, 0.1)], 0.05).unwrap()
+    }
+
+    #[test]
+    fn rice_coming_down_lands_in_the_columns_it_fell_over() {
+        let mut h = Heightfield::new(&square_pan(), 4, false);
+        // two clumps at opposite corners, none between them
+        h.deposit_columns(&[(0, 2e-5), (15, 1e-5), (99, 1e-5)]);
+        assert!((h.volume - 4e-5).abs() < 1e-18 && (h.height_volume() - 4e-5).abs() < 1e-18);
+        let filled: Vec<usize> = (0..16).filter(|&c| h.heights[c] > 0.0).collect();
+        // an index off the grid gives its rice to a cell at the pan's centre
+        assert_eq!(filled, vec![0, 5, 15]);
+        assert!((h.heights[0] - 2e-5 / (h.l * h.l)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn patches_carry_the_rice_and_its_centre() {
+        let mut h = Heightfield::new(&square_pan(), 4, false);
+        h.heights[0] = 0.02;
+        h.heights[5] = 0.01;
+        h.heights[15] = 0.03;
+        h.volume = h.height_volume();
+        // 10 cm patches: cells 0 and 5 share one, 15 is alone
+        let patches = h.patches(0.1);
+        assert_eq!(patches.len(), 2);
+        let total: f64 = patches.iter().map(|p| p.1).sum();
+        assert!((total - h.volume).abs() < 1e-18);
+        let (at, v) = patches[0];
+        let want = (Vector3::new(-0.075, -0.075, 0.01) * 0.02 + Vector3::new(-0.025, -0.025, 0.005) * 0.01) / 0.03;
+        assert!((at - want).norm() < 1e-12 && (v - 0.03 * h.l * h.l).abs() < 1e-18, "{at:?}");
     }
 
     #[test]

@@ -118,6 +118,25 @@ impl Ellipsoid {
         (lo <= hi).then_some((lo as usize, hi as usize))
     }
 
+    /// The shape matrix `Σ axis² e eᵀ`: `d` is inside when `dᵀ S⁻¹ d ≤ 1`,
+    /// and a uniform ellipsoid's covariance is `S / 5`.
+    pub fn shape(&self) -> Matrix3<f64> {
+        let d = Matrix3::from_diagonal(&Vector3::from(self.axes.map(|a| a * a)));
+        self.basis * d * self.basis.transpose()
+    }
+
+    /// The ellipsoid at `centre` with shape matrix `s` (symmetric, positive):
+    /// its semi-axes and basis from the eigen-decomposition, the basis kept
+    /// right-handed.
+    pub fn from_shape(centre: Vector3<f64>, s: &Matrix3<f64>) -> Self {
+        let eig = nalgebra::SymmetricEigen::new(*s);
+        let mut basis = eig.eigenvectors;
+        if basis.determinant() < 0.0 {
+            basis.column_mut(2).neg_mut();
+        }
+        Self { centre, axes: [0, 1, 2].map(|i| eig.eigenvalues[i].max(0.0).sqrt()), basis }
+    }
+
     /// Rotates the basis by `r` (3.18–3.20: `R(−Δθ)` keeps its world attitude).
     pub fn rotate_basis(&mut self, r: &Matrix3<f64>) {
         self.basis = r * self.basis;

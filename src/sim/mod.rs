@@ -23,11 +23,12 @@ pub mod particles;
 pub mod probability_field;
 pub mod repose;
 pub mod rim;
+pub mod spreading;
 mod scene;
 mod simulator;
 pub mod state;
 
 pub use counters::StageTimes;
-pub use outputs::{ConversionCounts, Snapshot, StepInfo, Totals};
+pub use outputs::{AirRice, ConversionCounts, Landed, Snapshot, StepInfo, Totals};
 pub use scene::{PanSpec, Regions, Scene, SceneError};
 pub use simulator::{Simulator, UpperMotion};

@@ -49,6 +49,9 @@ pub struct ConversionCounts {
     /// Particles that landed on the rice in the pan while the field held
     /// another group (outer → inner; granular model, not in the thesis).
     pub outer_to_inner: u64,
+    /// Particles thrown straight from the pan while a larger group held the
+    /// field (granular model, not in the thesis).
+    pub inner_to_outer: u64,
 }
 
 /// What one step did, for tests and the overlay.
@@ -63,6 +66,45 @@ pub struct StepInfo {
     /// The volume that left the field through its conversion regions (m³):
     /// made into particles, or spilled without an outer region.
     pub emitted: f64,
+    /// The rice that landed in the pan this step, from the field, from
+    /// particles or as the field's last dust.
+    pub landed: Landed,
+}
+
+/// Rice landing in the pan: its volume and where it came down.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Landed {
+    /// Volume (m³).
+    pub volume: f64,
+    /// Its first moment over the pan's bottom, pan frame (m⁴): the
+    /// centroid is `moment / volume`.
+    pub moment: Vector2<f64>,
+}
+
+impl Landed {
+    /// Counts `volume` coming down at `at` (pan frame).
+    pub fn add(&mut self, volume: f64, at: Vector2<f64>) {
+        if volume > 0.0 {
+            self.volume += volume;
+            self.moment += at * volume;
+        }
+    }
+
+    /// Where it came down on average (pan frame), if anything did.
+    pub fn centroid(&self) -> Option<Vector2<f64>> {
+        (self.volume > 0.0).then(|| self.moment / self.volume)
+    }
+}
+
+/// The rice in the air at one moment: the field's and the particles'.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirRice {
+    /// Volume (m³).
+    pub volume: f64,
+    /// Centroid, world frame (m).
+    pub centroid: Vector3<f64>,
+    /// Standard deviation of its height (world z) about the centroid (m).
+    pub vertical_spread: f64,
 }
 
 /// What the viewer draws: built on request, never every step.

@@ -83,6 +83,13 @@ impl Pan {
             .unwrap_or_else(|_| unreachable!("constant pan is valid"))
     }
 
+    /// The radius of the largest circle about the origin inside the bottom
+    /// polygon (m): a path between two points within it, above the bottom
+    /// and below the rim, crosses no wall.
+    pub fn inscribed_radius(&self) -> f64 {
+        wall_distance(&self.polygon, Vector2::zeros()).max(0.0)
+    }
+
     /// Half the largest extent along x or y (the heightfield covers ±this).
     pub fn half_extent(&self) -> f64 {
         self.polygon.iter().map(|p| p.x.abs().max(p.y.abs())).fold(0.0, f64::max)

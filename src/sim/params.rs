@@ -140,6 +140,16 @@ pub struct Params {
     /// 2 cm: about the size of the clumps a chef's toss throws, and at most a
     /// few hundred particles for the thesis pan on any grid.
     pub release_patch: f64,
+    /// How much the vertical velocities of thrown rice scatter (m/s,
+    /// standard deviation; granular model: the thesis's group keeps the
+    /// shape it was fitted with). Grains leave a real pan at different
+    /// speeds — the wok's curved wall turns the ones riding up it, grains
+    /// collide as the layer is pushed — which a flat pan and a continuum
+    /// cannot resolve. The scale of grains' velocity fluctuations under a
+    /// push `a` is `√(a·d)` for grains of size `d`: 0.2 m/s for rice grains
+    /// (4 mm) pushed at 1 g, 0.14–0.28 m/s at 0.5–2 g. 0.2 m/s: a toss 3 cm
+    /// high spreads by 1.6 cm by its apex, one 20 cm high by 4 cm.
+    pub launch_scatter: f64,
 }
 
 /// Which model moves the rice inside the pan.
@@ -193,6 +203,7 @@ impl Default for Params {
             response_time: 0.05,
             avalanche_speed: 2.0,
             release_patch: 0.02,
+            launch_scatter: 0.2,
         }
     }
 }
@@ -212,7 +223,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 30] = [
+        let checks: [(&'static str, f64, bool, &'static str); 31] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -262,6 +273,12 @@ impl Params {
                 self.release_patch,
                 self.release_patch > 0.0 && self.release_patch <= 0.5,
                 "0 < release_patch <= 0.5 m",
+            ),
+            (
+                "launch_scatter",
+                self.launch_scatter,
+                (0.0..=2.0).contains(&self.launch_scatter),
+                "0 <= launch_scatter <= 2 m/s",
             ),
         ];
         for (name, value, ok, range) in checks {

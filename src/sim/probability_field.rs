@@ -491,6 +491,28 @@ impl ProbabilityField {
         taken
     }
 
+    /// Removes `fraction` (at most 1) of what each of cells `cells` holds,
+    /// returning it.
+    pub fn take_part(&mut self, cells: &[usize], fraction: f64) -> f64 {
+        if fraction >= 1.0 {
+            return self.take(cells);
+        }
+        let mut taken = 0.0;
+        for &c in cells {
+            let v = self.e[c] * fraction.max(0.0);
+            if v > 0.0 {
+                self.e[c] -= v;
+                taken += v;
+                self.sums.moment -= self.centre(c) * v;
+            }
+        }
+        if taken > 0.0 {
+            self.e_up = (self.e_up - taken).max(0.0);
+            self.sums.held -= taken;
+        }
+        taken
+    }
+
     /// Empties the field, returning what it held.
     pub fn take_all(&mut self) -> f64 {
         let e_up = self.e_up;
@@ -613,6 +635,24 @@ mod tests {
         let hf = Heightfield::new(&pan, 21, false);
         let f = ProbabilityField::new(&pan, &hf, 23);
         (pan, hf, f)
+    }
+
+    #[test]
+    fn taking_part_of_some_cells_keeps_the_sums_and_the_rest() {
+        let (_, _, mut f) = field();
+        let (a, b) = (f.index(5, 5, 2), f.index(8, 5, 2));
+        f.add(a, 3.0);
+        f.add(b, 1.0);
+        f.e_up = 4.0;
+        let taken = f.take_part(&[a], 0.25);
+        assert!((taken - 0.75).abs() < 1e-15 && (f.e[a] - 2.25).abs() < 1e-15 && f.e[b] == 1.0);
+        assert!((f.e_up - 3.25).abs() < 1e-15 && f.occupied_count() == 2);
+        // the centroid moved toward the cell that kept all of its rice
+        let g = f.centroid().unwrap();
+        let want = (f.centre(a) * 2.25 + f.centre(b)) / 3.25;
+        assert!((g - want).norm() < 1e-12, "{g:?} vs {want:?}");
+        // all of it is `take`
+        assert!((f.take_part(&[b], 1.0) - 1.0).abs() < 1e-15 && f.occupied_count() == 1);
     }
 
     #[test]

@@ -9,12 +9,13 @@ use super::counters::{Counters, Stage, StageTimes};
 use super::granular::Granular;
 use super::heightfield::{Heightfield, InnerStep};
 use super::hypersurface::{Ellipsoid, Prism};
-use super::outputs::{ConversionCounts, Snapshot, StepInfo, Totals};
+use super::outputs::{AirRice, ConversionCounts, Landed, Snapshot, StepInfo, Totals};
 use super::pan::{self, Pan, PanPose};
 use super::particles::{Particle, Particles};
 use super::probability_field::ProbabilityField;
 use super::rim::Spill;
 use super::scene::{Scene, SceneError};
+use super::spreading::Spreading;
 use super::{contact, conversion, hypersurface, probability_field};
 
 /// A turn of the pan between two steps smaller than this (rad) leaves the
@@ -50,12 +51,29 @@ pub struct UpperMotion {
     /// followed yet (granular model): they are resampled once it would move
     /// a cell at the field's corner by [`CONTENTS_LAG`].
     pub contents_turn: Matrix3<f64>,
+    /// How a group thrown from the pan spreads in flight (granular model;
+    /// `None` for the thesis's rigid group and for a group caught from
+    /// particles).
+    pub spreading: Option<Spreading>,
+    /// The group has met the pan (its centre hit the bottom or a wall).
+    pub met_pan: bool,
+    /// How far (m) its centre came down toward the pan's bottom in the
+    /// last step (0 while it rises).
+    pub descent: f64,
 }
 
 impl UpperMotion {
     /// A group starting with `velocity` (relative to the pan, pan frame).
     fn new(ellipsoid: Ellipsoid, velocity: Vector3<f64>) -> Self {
-        Self { ellipsoid, velocity, prisms: Vec::new(), contents_turn: Matrix3::identity() }
+        Self {
+            ellipsoid,
+            velocity,
+            prisms: Vec::new(),
+            contents_turn: Matrix3::identity(),
+            spreading: None,
+            met_pan: false,
+            descent: 0.0,
+        }
     }
 }
 
@@ -86,6 +104,9 @@ pub struct Simulator {
     counts: ConversionCounts,
     counters: Counters,
     rejected_poses: u64,
+    /// The first particle id made since the last throw (granular model;
+    /// `u64::MAX` before any).
+    toss_first_id: u64,
 }
 
 impl Simulator {
@@ -117,6 +138,7 @@ impl Simulator {
             counts: ConversionCounts::default(),
             counters: Counters::default(),
             rejected_poses: 0,
+            toss_first_id: u64::MAX,
         };
         sim.overflow_at_start();
         Ok(sim)
@@ -218,6 +240,45 @@ impl Simulator {
         (w > 0.0).then(|| s / w)
     }
 
+    /// The id of the last outer particle made (0 before any).
+    pub fn last_particle_id(&self) -> u64 {
+        self.particles.as_ref().map_or(0, Particles::last_id)
+    }
+
+    /// The rice in the air (the field's and the particles' made after
+    /// particle `after`): its volume, world centroid and the spread of its
+    /// height, or `None` when there is none. For measurements; it scans the
+    /// field's occupied box.
+    pub fn air_rice(&self, after: u64) -> Option<AirRice> {
+        let (r, origin, delta) = (self.pose.rotation, self.pose.position, self.scene.params.delta);
+        let mut items: Vec<(f64, Vector3<f64>)> = Vec::new();
+        if let Some(field) = self.field.as_ref() {
+            let cells = field.occupied().map(|b| field.cells_in(b).collect::<Vec<_>>()).unwrap_or_default();
+            items.extend(
+                cells
+                    .into_iter()
+                    .filter(|&c| field.e[c] > 0.0)
+                    .map(|c| (field.e[c] / delta, r * field.centre(c) + origin)),
+            );
+        }
+        let field_volume: f64 = items.iter().map(|i| i.0).sum();
+        let particles: Vec<&Particle> =
+            self.particles.iter().flat_map(|ps| ps.list.iter()).filter(|q| q.id > after).collect();
+        items.extend(particles.iter().map(|q| (q.volume, q.position)));
+        let volume: f64 = items.iter().map(|i| i.0).sum();
+        if volume <= 0.0 {
+            return None;
+        }
+        let centroid = items.iter().map(|(w, x)| x * *w).sum::<Vector3<f64>>() / volume;
+        // the spread of the cell centres and the particle centres, plus
+        // each one's own: a cell's rice spread over its height (l²/12), a
+        // particle's over its sphere (r²/5)
+        let own = self.field.as_ref().map_or(0.0, |f| field_volume * f.l * f.l / 12.0)
+            + particles.iter().map(|q| q.volume * q.radius * q.radius / 5.0).sum::<f64>();
+        let var = (items.iter().map(|(w, x)| w * (x.z - centroid.z).powi(2)).sum::<f64>() + own) / volume;
+        Some(AirRice { volume, centroid, vertical_spread: var.sqrt() })
+    }
+
     /// Advances one step of `dt` with the pan at `pose`. A pose that is not
     /// finite is rejected and the last good one held.
     pub fn step(&mut self, pose: &PanPose) -> StepInfo {
@@ -249,17 +310,17 @@ impl Simulator {
             };
         }
         self.counters.lap(Stage::Inner);
-        self.move_upper(turned.then_some(&counter_rotation), force, dt);
+        self.move_upper(turned.then_some(&counter_rotation), &pose, force, dt);
         self.counters.lap(Stage::Field);
         info.emitted = self.emit_from_regions(&pose);
-        if force.z <= 0.0 {
-            self.land();
+        if force.z <= 0.0 && !self.rising() {
+            self.land(&mut info.landed);
         }
-        self.flush_dust(force, &pose);
+        self.flush_dust(force, &pose, &mut info.landed);
         self.counters.lap(Stage::Conversions);
         self.move_particles(&last, &pose, fresh_after);
         self.counters.lap(Stage::Particles);
-        self.absorb_particles(&pose);
+        self.absorb_particles(&pose, fresh_after, &mut info.landed);
         self.counters.lap(Stage::Conversions);
         self.counters.end();
         self.steps += 1;
@@ -282,6 +343,33 @@ impl Simulator {
         }
     }
 
+    /// The part of the field's rice at the heightfield's surface that lands
+    /// this step. The thesis lands all of it; but the lowest layer of cells
+    /// reaches a cell's height above the bottom, so a group tossed a few
+    /// centimetres would land the moment it turns, in mid-air, well short
+    /// of where it comes down. In the granular model a thrown group that
+    /// has not met the pan lands at the rate it comes down: its rice spread
+    /// over a cell's height, `1 − e^{−Δz / l}` of it in a step in which its
+    /// centre came down by `Δz` (the same over a second whatever the step).
+    /// (A group caught from particles lands as in the thesis.)
+    fn landing_fraction(&self) -> f64 {
+        let (Some(up), Some(field), true) = (self.upper.as_ref(), self.field.as_ref(), self.world_flight()) else {
+            return 1.0;
+        };
+        if up.met_pan || up.spreading.is_none() {
+            return 1.0;
+        }
+        1.0 - (-up.descent / field.l).exp()
+    }
+
+    /// Whether the group in the field still moves away from the pan's
+    /// bottom (granular model): rice thrown up lands only once it comes
+    /// back down, not the moment the pan's acceleration flickers back
+    /// under `g` (the thesis lands whatever lies below the surface then).
+    fn rising(&self) -> bool {
+        self.world_flight() && self.upper.as_ref().is_some_and(|u| u.descent <= 0.0 && u.velocity.z > 0.0)
+    }
+
     /// Whether the rice in the air keeps its world trajectory while the pan
     /// turns (the granular model; the thesis's field turns with the pan).
     fn world_flight(&self) -> bool {
@@ -297,17 +385,23 @@ impl Simulator {
     /// tossing is impossible. The granular model throws whenever the pan
     /// falls away from the rice it holds: the group still in the field flies
     /// on as outer particles ([`Simulator::release_group`]), keeping its
-    /// world velocity, and the new group takes the field.
+    /// world velocity, and the new group takes the field. The granular
+    /// model also lets the group spread in height as it flies: its grains'
+    /// speeds scatter by [`Params::launch_scatter`] ([`Spreading`]).
     fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64, pose: &PanPose) -> bool {
         let Some(field) = self.field.as_ref() else { return false };
         if !(force.z > 0.0 && self.inner.volume > 0.0) {
             return false;
+        }
+        if self.world_flight() && self.inner.volume * self.scene.params.delta < field.e_up {
+            return self.throw_as_particles(pose);
         }
         // an empty field, or one whose group could fly on as particles
         let free = field.is_empty() || (self.world_flight() && self.release_group(pose));
         if !free {
             return false;
         }
+        self.toss_first_id = self.last_particle_id() + 1;
         let Some(field) = self.field.as_mut() else { return false };
         let p = &self.scene.params;
         let (heights, volume) = self.inner.take_all();
@@ -317,8 +411,34 @@ impl Simulator {
         field.settle();
         let g = field.centroid().unwrap_or_else(Vector3::zeros);
         let ellipsoid = conversion::fit_heightfield(&self.inner, &heights, g, force, dt, p);
-        self.upper = Some(UpperMotion::new(ellipsoid, Vector3::zeros()));
+        let mut up = UpperMotion::new(ellipsoid, Vector3::zeros());
+        if self.world_flight() {
+            let r = pose.rotation.to_rotation_matrix().into_inner();
+            up.spreading = Some(Spreading::new(r * ellipsoid.shape() * r.transpose(), p.launch_scatter));
+        }
+        self.upper = Some(up);
         self.counts.inner_to_upper += 1;
+        true
+    }
+
+    /// Less rice in the pan than the field's group holds is thrown as outer
+    /// particles ([`Params::release_patch`] patches, with the pan's velocity)
+    /// and the group keeps the field: a little rice that landed while the
+    /// group falls does not take the field from it when the pan flickers
+    /// into a throw. False without an outer region.
+    fn throw_as_particles(&mut self, pose: &PanPose) -> bool {
+        let Some(ps) = self.particles.as_mut() else { return false };
+        let p = &self.scene.params;
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        let patches = self.inner.patches(p.release_patch);
+        let held: f64 = patches.iter().map(|c| c.1).sum();
+        let (_, volume) = self.inner.take_all();
+        // the patches carry exactly what the pan held
+        let scale = if held > 0.0 { volume / held } else { 0.0 };
+        for (at, v) in patches {
+            ps.add(conversion::to_world(at, pose.velocity, v * scale, p.particle_radius, (&r, pose.position)));
+            self.counts.inner_to_outer += 1;
+        }
         true
     }
 
@@ -357,7 +477,10 @@ impl Simulator {
     /// ([`ProbabilityField::rotate_contents`]). The thesis (3.21)
     /// counter-rotates only the velocity and the axes, so a wrist tilt in
     /// mid-flight swings the rice with the pan, as the thesis model still does.
-    fn move_upper(&mut self, turn: Option<&Matrix3<f64>>, force: Vector3<f64>, dt: f64) {
+    ///
+    /// A thrown group's shape follows its [`Spreading`] (world frame) until
+    /// it meets the pan.
+    fn move_upper(&mut self, turn: Option<&Matrix3<f64>>, pose: &PanPose, force: Vector3<f64>, dt: f64) {
         let world = self.world_flight();
         let (Some(field), Some(up)) = (self.field.as_mut(), self.upper.as_mut()) else { return };
         if field.is_empty() {
@@ -387,6 +510,17 @@ impl Simulator {
         let (to, contact) = hypersurface::collide(&self.pan, from, to, p.gamma);
         up.velocity = contact.stop(up.velocity);
         up.ellipsoid.centre = to;
+        up.descent = (start.z - to.z).max(0.0);
+        up.met_pan |= contact.normals.iter().any(Option::is_some);
+        if let Some(spreading) = up.spreading.as_mut() {
+            if up.met_pan {
+                spreading.land();
+            }
+            spreading.advance(dt);
+            let r = pose.rotation.to_rotation_matrix().into_inner();
+            let shape = spreading.shape_over_pan(&r, to.z.max(0.0));
+            up.ellipsoid = Ellipsoid::from_shape(to, &(r.transpose() * shape * r)).at_least(conversion::r_min(field.l));
+        }
         if up.prisms.is_empty() && !field.contains(to) {
             let dir = if (to - from).norm() > 0.0 { to - from } else { up.velocity };
             up.prisms = hypersurface::prisms_for(field, &up.ellipsoid, dir);
@@ -483,16 +617,26 @@ impl Simulator {
     }
 
     /// Upper → inner (3.7.4, 3.100–3.106): the expectation at or below the
-    /// heightfield's surface lands as a partial-sphere deposit.
-    fn land(&mut self) {
+    /// heightfield's surface lands as a partial-sphere deposit at its
+    /// centroid (the thesis), or, in the granular model, in the columns it
+    /// came down over: the footprint follows where the rice fell, and the
+    /// angle of repose re-forms the pile.
+    fn land(&mut self, landed: &mut Landed) {
+        let (world, fraction) = (self.world_flight(), self.landing_fraction());
         let Some(field) = self.field.as_mut() else { return };
         if field.is_empty() {
             return;
         }
         let p = &self.scene.params;
-        if let Some(landing) = conversion::take_landing(field, &self.inner) {
-            let r_c = (2.0 * landing.spread).max(p.deposit_min_radius);
-            self.inner.deposit(landing.taken / p.delta, landing.centre, r_c, p.deposit_height_ratio);
+        if let Some(landing) = conversion::take_landing(field, &self.inner, fraction) {
+            if world {
+                let columns: Vec<(usize, f64)> = landing.columns.iter().map(|&(c, e)| (c, e / p.delta)).collect();
+                self.inner.deposit_columns(&columns);
+            } else {
+                let r_c = (2.0 * landing.spread).max(p.deposit_min_radius);
+                self.inner.deposit(landing.taken / p.delta, landing.centre, r_c, p.deposit_height_ratio);
+            }
+            landed.add(landing.taken / p.delta, landing.centre);
             self.counts.upper_to_inner += 1;
         }
         if field.is_empty() {
@@ -503,7 +647,7 @@ impl Simulator {
     /// The field's last dust (below [`Params::dust_fraction`] of all the rice) would decay
     /// forever under the exponential relaxation: it lands if the force points
     /// into the pan, else leaves as one last particle (or is spilled).
-    fn flush_dust(&mut self, force: Vector3<f64>, pose: &PanPose) {
+    fn flush_dust(&mut self, force: Vector3<f64>, pose: &PanPose, landed: &mut Landed) {
         let Some(field) = self.field.as_mut() else { return };
         let p = &self.scene.params;
         let total = self.inner.volume
@@ -519,6 +663,7 @@ impl Simulator {
         if force.z <= 0.0 && !self.inner.inside_cells().is_empty() {
             let centre = self.inner.centroid().unwrap_or(at.xy());
             self.inner.deposit(dust, centre, p.deposit_min_radius, p.deposit_height_ratio);
+            landed.add(dust, centre);
         } else if let Some(ps) = self.particles.as_mut() {
             let r = pose.rotation.to_rotation_matrix().into_inner();
             ps.add(conversion::to_world(
@@ -544,7 +689,7 @@ impl Simulator {
             self.spilled += ps.step(dt, p.floor_z);
             return;
         }
-        let sweep = contact::Sweep { pan: &self.pan, last, now: pose, gap: p.gamma };
+        let sweep = contact::Sweep::new(&self.pan, last, pose, p.gamma);
         self.spilled += ps.step_with(dt, p.floor_z, &mut |before, q| {
             sweep.meet(before, q.id > fresh_after, q);
         });
@@ -561,9 +706,13 @@ impl Simulator {
     /// above it and not rising from it, and a group whose centre has left
     /// the field (its prisms laid) takes none back: rice that left the field
     /// cannot be pulled to the exit face and leave again in the same toss.
-    /// It flies on, meets the pan, and is caught once the field is empty.
-    fn absorb_particles(&mut self, pose: &PanPose) {
-        let world = self.world_flight();
+    /// It flies on, meets the pan, and lands on the rice there, as do
+    /// particles entering while another group holds the field; only rice
+    /// from before the last throw (dropped in, or flying since) makes a new
+    /// group in an empty field. Particles made this step (after id
+    /// `fresh_after`) land no sooner than the next.
+    fn absorb_particles(&mut self, pose: &PanPose, fresh_after: u64, landed: &mut Landed) {
+        let (world, first) = (self.world_flight(), self.toss_first_id);
         let leaving = self.upper.as_ref().is_some_and(|u| !u.prisms.is_empty());
         let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return };
         let r = pose.rotation;
@@ -575,23 +724,24 @@ impl Simulator {
         };
         let (entering, flying): (Vec<Particle>, Vec<Particle>) = ps.list.drain(..).partition(caught);
         ps.list = flying;
-        let entering = if world && !field.is_empty() {
-            // another group holds the field: the particles fly on until they
-            // reach the rice's surface in the pan and land there
-            let (landing, on): (Vec<Particle>, Vec<Particle>) = entering.into_iter().partition(|q| {
+        let busy = world && !field.is_empty();
+        let (to_surface, entering): (Vec<Particle>, Vec<Particle>) =
+            entering.into_iter().partition(|q| busy || (world && q.id >= first));
+        {
+            // the particles fly on until they reach the rice's surface in
+            // the pan and land there
+            let (landing, on): (Vec<Particle>, Vec<Particle>) = to_surface.into_iter().partition(|q| {
                 let at = to_pan(q.position);
-                at.z <= self.inner.surface_at(at.xy()) + q.radius
+                q.id <= fresh_after && at.z <= self.inner.surface_at(at.xy()) + q.radius
             });
             ps.list.extend(on);
             let ratio = self.scene.params.deposit_height_ratio;
             let deposits: Vec<(f64, Vector2<f64>, f64)> =
                 landing.iter().map(|q| (q.volume, to_pan(q.position).xy(), q.radius.max(self.inner.l))).collect();
             self.inner.deposit_all(&deposits, ratio);
+            deposits.iter().for_each(|&(v, at, _)| landed.add(v, at));
             self.counts.outer_to_inner += landing.len() as u64;
-            Vec::new()
-        } else {
-            entering
-        };
+        }
         if entering.is_empty() {
             return;
         }

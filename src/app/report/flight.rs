@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use super::harness::Replayed;
+use crate::sim::Simulator;
 use crate::sim::pan::GRAVITY;
 
 /// The rice in flight against a free-fall parabola.
@@ -11,7 +12,7 @@ use crate::sim::pan::GRAVITY;
 pub struct Ballistic {
     /// Recording.
     pub recording: String,
-    /// Flights measured (all the rice off the pan's bottom).
+    /// Flights measured (all the rice off the pan's bottom, but for 1 %).
     pub flights: usize,
     /// RMSE of the centre of mass against the parabola through its release (m).
     pub rmse_m: f64,
@@ -23,14 +24,17 @@ pub struct Ballistic {
     pub parabola_near_apex_s: f64,
 }
 
-/// The flights in a run (all rice off the bottom) against free fall from
+/// The flights in a run (all rice off the bottom but for 1 %) against free fall from
 /// their release: position and velocity of the centre of mass at the first
 /// two samples of the flight, then `p0 + v0 t − ½ g t²`.
 pub fn flight(name: &str, r: &Replayed) -> Option<Ballistic> {
     let mut flights = Vec::new();
     let mut current: Vec<(f64, Vector3<f64>)> = Vec::new();
+    // "all of it" up to crumbs that land and leave again while the pan's
+    // acceleration flickers about −g
+    let crumbs = 0.01 * r.rows.iter().map(|x| x.1).fold(0.0, f64::max);
     for &(t, inner, com) in &r.rows {
-        if inner == 0.0 {
+        if inner <= crumbs {
             current.push((t, com));
         } else if !current.is_empty() {
             flights.push(std::mem::take(&mut current));
@@ -68,5 +72,179 @@ pub fn flight(name: &str, r: &Replayed) -> Option<Ballistic> {
         max_m: max,
         model_near_apex_s: model_top / flights.len() as f64,
         parabola_near_apex_s: free_top / flights.len() as f64,
+    })
+}
+
+/// A throw whose rice rises less than this (m) is the force flickering at
+/// a throw, not a toss: it is not scored.
+pub const MIN_TOSS_HEIGHT: f64 = 0.005;
+
+/// One toss, from the throw to the next throw (or the end of the run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Toss {
+    /// When it was thrown (s).
+    pub launch_t: f64,
+    /// Volume thrown (m³).
+    pub thrown: f64,
+    /// The rice's centroid and its world velocity at the throw.
+    launch: (Vector3<f64>, Vector3<f64>),
+    /// The centroid's height over the pan's bottom at the throw (m).
+    launch_height: f64,
+    /// Particles up to this id were in the air before the throw.
+    after_id: u64,
+    /// Vertical spread of the rice in the air at the throw (m).
+    pub launch_spread: f64,
+    /// The highest the rice's centroid reached while nearly all of it flew:
+    /// time (s), height (m, world), vertical spread then (m).
+    pub apex: Option<(f64, f64, f64)>,
+    /// Where the centroid's parabola comes back down to its launch height
+    /// over the pan's bottom, pan frame (m).
+    pub meets_pan: Option<nalgebra::Vector2<f64>>,
+    /// The rice that landed in the pan since the throw.
+    pub landed: crate::sim::Landed,
+}
+
+impl Toss {
+    /// How high the rice's centroid rose over its launch point (m, world).
+    pub fn rise(&self) -> f64 {
+        self.apex.map_or(0.0, |(_, z, _)| z - self.launch.0.z)
+    }
+
+    /// Apex spread over launch spread.
+    pub fn spread_growth(&self) -> Option<f64> {
+        let (_, _, s) = self.apex?;
+        (self.launch_spread > 0.0).then(|| s / self.launch_spread)
+    }
+
+    /// Distance (m) from the landed rice's centroid to where the centroid's
+    /// parabola meets the pan, once at least half the thrown rice landed.
+    pub fn landing_offset(&self) -> Option<f64> {
+        let at = self.landed.centroid().filter(|_| self.landed.volume >= 0.5 * self.thrown)?;
+        Some((at - self.meets_pan?).norm())
+    }
+
+    /// Follows the toss one step on.
+    fn observe(&mut self, sim: &Simulator) {
+        let pose = sim.pose();
+        let s = sim.time() - self.launch_t;
+        let (x0, v0) = self.launch;
+        let parabola = x0 + v0 * s - Vector3::new(0.0, 0.0, 0.5 * GRAVITY * s * s);
+        let in_pan = pose.rotation.inverse_transform_vector(&(parabola - pose.position));
+        if self.meets_pan.is_none() && s > v0.z / GRAVITY && in_pan.z <= self.launch_height {
+            self.meets_pan = Some(in_pan.xy());
+        }
+        let landed = sim.last_step().landed;
+        self.landed.volume += landed.volume;
+        self.landed.moment += landed.moment;
+        let Some(air) = sim.air_rice(self.after_id).filter(|a| a.volume >= 0.9 * self.thrown) else { return };
+        if self.apex.is_none_or(|(_, z, _)| air.centroid.z > z) {
+            self.apex = Some((sim.time(), air.centroid.z, air.vertical_spread));
+        }
+    }
+}
+
+/// The tosses of a run, followed step by step ([`TossLog::observe`]).
+#[derive(Debug, Clone, Default)]
+pub struct TossLog {
+    /// Every throw, scored or not.
+    pub tosses: Vec<Toss>,
+    throws: u64,
+}
+
+impl TossLog {
+    /// Takes the simulator after a step: a throw starts a toss (measured
+    /// from the rice in the air and the group's world velocity), and the
+    /// current toss follows the rice.
+    pub fn observe(&mut self, sim: &Simulator) {
+        let throws = sim.conversions().inner_to_upper;
+        if throws > self.throws {
+            self.throws = throws;
+            let after_id = sim.last_particle_id();
+            if let (Some(air), Some(up)) = (sim.air_rice(after_id), sim.upper.as_ref()) {
+                let pose = sim.pose();
+                let v = pose.rotation * up.velocity + pose.velocity;
+                let launch_height = pose.rotation.inverse_transform_vector(&(air.centroid - pose.position)).z;
+                self.tosses.push(Toss {
+                    launch_t: sim.time(),
+                    thrown: sim.totals().upper,
+                    launch: (air.centroid, v),
+                    launch_height,
+                    after_id,
+                    launch_spread: air.vertical_spread,
+                    apex: None,
+                    meets_pan: None,
+                    landed: Default::default(),
+                });
+            }
+            return;
+        }
+        if let Some(t) = self.tosses.last_mut() {
+            t.observe(sim);
+        }
+    }
+
+    /// The tosses whose rice rose at least [`MIN_TOSS_HEIGHT`], with at
+    /// least `fraction` of `total` rice thrown.
+    pub fn scored(&self, total: f64, fraction: f64) -> impl Iterator<Item = &Toss> {
+        self.tosses.iter().filter(move |t| t.rise() >= MIN_TOSS_HEIGHT && t.thrown >= fraction * total)
+    }
+}
+
+/// The rice in flight of one recording: its tosses at 21² and 1/240 s
+/// (how its spread grows, where it lands), and the particles made per
+/// simulated second at each step.
+#[derive(Debug, Clone, Serialize)]
+pub struct FlightFigures {
+    /// Recording.
+    pub recording: String,
+    /// The flights against free fall (time within 1 cm of the apex).
+    pub ballistic: Option<Ballistic>,
+    /// Tosses scored (the rice rose [`MIN_TOSS_HEIGHT`], a quarter of it or more thrown).
+    pub tosses: usize,
+    /// Vertical spread at the apex over at the throw: median and smallest.
+    pub spread_growth: Option<(f64, f64)>,
+    /// Landed centroid to where the centroid's parabola meets the pan (m): median and largest.
+    pub landing_offset_m: Option<(f64, f64)>,
+    /// Per step (s): particles made per simulated second.
+    pub particles_per_s: Vec<(f64, f64)>,
+}
+
+/// Median and the worst (by `worse`) of `v`, if any.
+fn median_and(v: &[f64], worse: fn(f64, f64) -> f64) -> Option<(f64, f64)> {
+    (!v.is_empty()).then(|| (crate::stats::median(v), v.iter().copied().reduce(worse).unwrap_or(f64::NAN)))
+}
+
+/// Replays recording `name` for its flight figures, at the steps `steps_hz`.
+pub fn flight_figures(name: &str, steps_hz: &[f64]) -> anyhow::Result<FlightFigures> {
+    let rec = crate::recording::read(&super::root().join("recordings").join(format!("{name}.jsonl")))?;
+    let scene = |hz: f64| crate::sim::Scene {
+        heightfield_cells: 21,
+        field_layers: 23,
+        dt: 1.0 / hz,
+        texture_sliding: false,
+        ..crate::sim::Scene::default()
+    };
+    let total = scene(240.0).rice_volume;
+    let mut log = TossLog::default();
+    super::harness::replay_observed(&rec, scene(240.0), &mut |sim| log.observe(sim))?;
+    let scored: Vec<&Toss> = log.scored(total, 0.25).collect();
+    let growth: Vec<f64> = scored.iter().filter_map(|t| t.spread_growth()).collect();
+    let offsets: Vec<f64> = scored.iter().filter_map(|t| t.landing_offset()).collect();
+    let mut particles_per_s = Vec::new();
+    for &hz in steps_hz {
+        let mut end = (0u64, 0.0);
+        super::harness::replay_observed(&rec, scene(hz), &mut |sim| {
+            end = (sim.conversions().upper_to_outer, sim.time());
+        })?;
+        particles_per_s.push((1.0 / hz, end.0 as f64 / end.1.max(1e-9)));
+    }
+    let ballistic = flight(name, &super::harness::replay(&rec, 21, 1.0 / 240.0)?);
+    Ok(FlightFigures {
+        recording: name.into(),
+        ballistic,
+        tosses: scored.len(),
+        spread_growth: median_and(&growth, f64::min),
+        landing_offset_m: median_and(&offsets, f64::max),
+        particles_per_s,
     })
 }

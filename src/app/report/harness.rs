@@ -113,3 +113,22 @@ pub fn rmse(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
     }
     ((0..n).map(|i| (a[i] - b[i]).norm_squared()).sum::<f64>() / n as f64).sqrt()
 }
+
+/// Replays `rec` in `scene` (the default fusion), calling `observe` with
+/// the simulator after every step.
+pub fn replay_observed(rec: &Recording, scene: Scene, observe: &mut dyn FnMut(&Simulator)) -> Result<()> {
+    let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
+    let (samples, _) = recording::decode_samples(rec);
+    for s in &samples {
+        while pipeline.step_before(s.t, &mut |_| {}) {
+            observe(pipeline.sim());
+        }
+        pipeline.push(s, &mut |_| {});
+    }
+    let before = pipeline.sim().steps();
+    pipeline.finish(&mut |_| {});
+    if pipeline.sim().steps() > before {
+        observe(pipeline.sim());
+    }
+    Ok(())
+}

@@ -132,6 +132,7 @@ pub fn markdown(r: &Report) -> String {
             b.recording, b.flights, b.rmse_m, b.max_m, b.model_near_apex_s, b.parabola_near_apex_s
         );
     }
+    flight_table(&mut s, &r.flight);
     let _ = writeln!(s, "\n## Fusion on the bundled BROAD trials\n");
     let _ = writeln!(s, "| filter | trials | mean RMSE (°) | worst (°) | ns per update |");
     let _ = writeln!(s, "|---|---|---|---|---|");
@@ -307,4 +308,40 @@ fn unique(items: impl Iterator<Item = String>) -> Vec<String> {
     v.sort();
     v.dedup();
     v
+}
+
+/// The flight table: per recording, the tosses' apex time against free
+/// fall, spread growth and landing offset, and particles per second per step.
+fn flight_table(s: &mut String, rows: &[super::flight::FlightFigures]) {
+    let Some(first) = rows.first() else { return };
+    let steps: Vec<String> = first.particles_per_s.iter().map(|(dt, _)| format!("1/{:.0} s", 1.0 / dt)).collect();
+    let _ = writeln!(
+        s,
+        "\n## Tosses (21², 1/240 s): apex time, spread, landing; particles per simulated second per step\n"
+    );
+    let _ = writeln!(
+        s,
+        "| recording | tosses | time within 1 cm of the apex: model / free fall (s) | spread growth, launch → apex: median / least | landing offset (cm): median / largest | particles/s at {} |",
+        steps.join(", ")
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let pair =
+        |p: Option<(f64, f64)>, k: f64| p.map_or("–".to_string(), |(a, b)| format!("{:.2} / {:.2}", a * k, b * k));
+    for f in rows {
+        let apex = f
+            .ballistic
+            .as_ref()
+            .map_or("–".to_string(), |b| format!("{:.3} / {:.3}", b.model_near_apex_s, b.parabola_near_apex_s));
+        let per_s: Vec<String> = f.particles_per_s.iter().map(|(_, q)| format!("{q:.1}")).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            f.recording,
+            f.tosses,
+            apex,
+            pair(f.spread_growth, 1.0),
+            pair(f.landing_offset_m, 100.0),
+            per_s.join(", ")
+        );
+    }
 }

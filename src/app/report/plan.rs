@@ -26,6 +26,8 @@ pub struct Plan {
     pub upper_steps: usize,
     /// The grid-convergence table.
     pub grid: GridPlan,
+    /// Recordings for the flight table, and its steps (Hz).
+    pub flight: (Vec<&'static str>, Vec<f64>),
 }
 
 impl Plan {
@@ -38,6 +40,7 @@ impl Plan {
                 filters: vec![Filter::ClippedVqf],
                 upper_steps: 200,
                 grid: GridPlan::new(true),
+                flight: (vec!["tosses"], vec![120.0, 960.0]),
             }
         } else {
             let settings = GRIDS.iter().flat_map(|&g| STEPS_HZ.iter().map(move |&h| (g, h))).collect();
@@ -47,13 +50,15 @@ impl Plan {
                 filters: vec![Filter::ClippedVqf, Filter::Chahan, Filter::Vqf, Filter::Madgwick],
                 upper_steps: 1000,
                 grid: GridPlan::new(false),
+                flight: (vec!["tosses", "chef", "throw-out", "flip"], STEPS_HZ.to_vec()),
             }
         }
     }
 
     /// Work units, for the progress bar.
     pub fn units(&self) -> u64 {
-        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3) as u64 + self.grid.units()
+        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 3 + self.flight.0.len()) as u64
+            + self.grid.units()
     }
 }
 

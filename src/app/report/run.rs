@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Result;
 use serde::Serialize;
 
-use super::flight::Ballistic;
+use super::flight::{Ballistic, FlightFigures, flight_figures};
 use super::fusion::{FusionRun, ScriptFusionRun, fusion_runs, script_fusion_runs};
 use super::grid::{GridTable, grid_table};
 use super::peer::{PeerRun, read_peer};
@@ -33,6 +33,8 @@ pub struct Report {
     pub upper_cost: Vec<UpperCost>,
     /// Flight against the parabola.
     pub ballistic: Vec<Ballistic>,
+    /// The flight table: tosses, spread, landing, particles per second against the step.
+    pub flight: Vec<FlightFigures>,
     /// Slope of log(CoM error) over log(dt) per recording and grid (the convergence order).
     pub dt_slopes: Vec<DtSlope>,
     /// Grid convergence of both models against a fine reference grid.
@@ -56,6 +58,12 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
     progress("table 4.2");
     let upper = vec![upper_cost(2, plan.upper_steps)?, upper_cost(4, plan.upper_steps)?];
     progress("");
+    progress("rice in flight");
+    let mut flight = Vec::new();
+    for name in &plan.flight.0 {
+        flight.push(flight_figures(name, &plan.flight.1)?);
+        progress("");
+    }
     let slopes = dt_slopes(&grid);
     progress("grid convergence");
     let grid_convergence = grid_table(&plan.grid, &mut || progress(""))?;
@@ -68,6 +76,7 @@ pub fn run(quick: bool, progress: &mut dyn FnMut(&str)) -> Result<Report> {
         peer_runs: Vec::new(),
         upper_cost: upper,
         ballistic,
+        flight,
         dt_slopes: slopes,
         grid_convergence,
     })
