@@ -5,8 +5,7 @@
 //! only and with rice in the air, and the stage medians in the air.
 
 use chahan::app::report::grid::StepCost;
-use chahan::app::report::{replay_scene, root};
-use chahan::sim::Scene;
+use chahan::app::report::{bundled, grid_scene, replay_scene};
 use chahan::stats::percentile;
 
 fn main() -> anyhow::Result<()> {
@@ -14,9 +13,7 @@ fn main() -> anyhow::Result<()> {
     let name = args.next().unwrap_or_else(|| "tosses".into());
     let n: usize = args.next().map_or(Ok(21), |a| a.parse())?;
     let dt: f64 = args.next().map_or(Ok(1.0 / 240.0), |a| a.parse())?;
-    let rec = chahan::recording::read(&root().join("recordings").join(format!("{name}.jsonl")))?;
-    let scene = Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() };
-    let r = replay_scene(&rec, scene)?;
+    let r = replay_scene(&bundled(&name)?, grid_scene(n, dt))?;
     let cost = StepCost::of(&r.profile.steps, &r.air);
     println!(
         "{name} {n}²: rice in the pan: median {:.1} µs; in the air: median {:.1} µs, p99 {:.1} µs",

@@ -2,16 +2,15 @@
 //! it: `cargo run --release --example toss_log -- NAME [N] [DT] [SCATTER]` prints per
 //! throw its volume, height, spread at launch and apex, and landing offset.
 
-use chahan::app::report::{TossLog, replay_observed, root};
-use chahan::sim::Scene;
+use chahan::app::report::{TossLog, bundled, grid_scene, replay_observed};
 
 fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "tosses".into());
     let n: usize = args.next().map_or(Ok(21), |a| a.parse())?;
     let dt: f64 = args.next().map_or(Ok(1.0 / 240.0), |a| a.parse())?;
-    let rec = chahan::recording::read(&root().join("recordings").join(format!("{name}.jsonl")))?;
-    let mut scene = Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() };
+    let rec = bundled(&name)?;
+    let mut scene = grid_scene(n, dt);
     if let Some(k) = args.next() {
         scene.params.launch_scatter = k.parse()?;
     }

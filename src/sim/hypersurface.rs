@@ -127,14 +127,17 @@ impl Ellipsoid {
 
     /// The ellipsoid at `centre` with shape matrix `s` (symmetric, positive):
     /// its semi-axes and basis from the eigen-decomposition, the basis kept
-    /// right-handed.
-    pub fn from_shape(centre: Vector3<f64>, s: &Matrix3<f64>) -> Self {
-        let eig = nalgebra::SymmetricEigen::new(*s);
+    /// right-handed; `None` if `s` is not finite or does not converge.
+    pub fn from_shape(centre: Vector3<f64>, s: &Matrix3<f64>) -> Option<Self> {
+        if !s.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let eig = nalgebra::SymmetricEigen::try_new(*s, f64::EPSILON, 200)?;
         let mut basis = eig.eigenvectors;
         if basis.determinant() < 0.0 {
             basis.column_mut(2).neg_mut();
         }
-        Self { centre, axes: [0, 1, 2].map(|i| eig.eigenvalues[i].max(0.0).sqrt()), basis }
+        Some(Self { centre, axes: [0, 1, 2].map(|i| eig.eigenvalues[i].max(0.0).sqrt()), basis })
     }
 
     /// Rotates the basis by `r` (3.18–3.20: `R(−Δθ)` keeps its world attitude).

@@ -69,6 +69,9 @@ pub struct StepInfo {
     /// The rice that landed in the pan this step, from the field, from
     /// particles or as the field's last dust.
     pub landed: Landed,
+    /// Rice that had landed and was thrown up again this step as particles
+    /// while a larger group held the field (granular model).
+    pub rethrown: Landed,
 }
 
 /// Rice landing in the pan: its volume and where it came down.

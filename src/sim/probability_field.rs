@@ -498,9 +498,13 @@ impl ProbabilityField {
             return self.take(cells);
         }
         let mut taken = 0.0;
+        let mut emptied = Vec::new();
         for &c in cells {
             let v = self.e[c] * fraction.max(0.0);
-            if v > 0.0 {
+            if v > 0.0 && self.e[c] - v <= 0.0 {
+                // all of it, to rounding: taken as a whole cell
+                emptied.push(c);
+            } else if v > 0.0 {
                 self.e[c] -= v;
                 taken += v;
                 self.sums.moment -= self.centre(c) * v;
@@ -510,7 +514,7 @@ impl ProbabilityField {
             self.e_up = (self.e_up - taken).max(0.0);
             self.sums.held -= taken;
         }
-        taken
+        taken + self.take(&emptied)
     }
 
     /// Empties the field, returning what it held.

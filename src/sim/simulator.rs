@@ -55,10 +55,12 @@ pub struct UpperMotion {
     /// `None` for the thesis's rigid group and for a group caught from
     /// particles).
     pub spreading: Option<Spreading>,
-    /// The group has met the pan (its centre hit the bottom or a wall).
+    /// The group has met the pan (its centre's path was stopped by the
+    /// pan's bottom or a wall, 3.22–3.25).
     pub met_pan: bool,
     /// How far (m) its centre came down toward the pan's bottom in the
-    /// last step (0 while it rises).
+    /// last step, in the pan's frame at its end (where a turn of the pan
+    /// took the centre to, to where it flew: 0 while it rises).
     pub descent: f64,
 }
 
@@ -107,6 +109,8 @@ pub struct Simulator {
     /// The first particle id made since the last throw (granular model;
     /// `u64::MAX` before any).
     toss_first_id: u64,
+    /// What this step threw back up as particles (rice that had landed).
+    rethrown: Landed,
 }
 
 impl Simulator {
@@ -139,6 +143,7 @@ impl Simulator {
             counters: Counters::default(),
             rejected_poses: 0,
             toss_first_id: u64::MAX,
+            rethrown: Landed::default(),
         };
         sim.overflow_at_start();
         Ok(sim)
@@ -240,6 +245,12 @@ impl Simulator {
         (w > 0.0).then(|| s / w)
     }
 
+    /// The id of the first particle made since the last throw (`u64::MAX`
+    /// before any throw, granular model only).
+    pub fn toss_first_particle(&self) -> u64 {
+        self.toss_first_id
+    }
+
     /// The id of the last outer particle made (0 before any).
     pub fn last_particle_id(&self) -> u64 {
         self.particles.as_ref().map_or(0, Particles::last_id)
@@ -301,6 +312,7 @@ impl Simulator {
         let mut info = StepInfo { force, pose_rejected, ..StepInfo::default() };
 
         self.counters.begin();
+        self.rethrown = Landed::default();
         let thrown = self.throw_up_if_leaving(force, dt, &pose);
         self.counters.lap(Stage::Conversions);
         if !thrown && self.inner.volume > 0.0 {
@@ -323,6 +335,7 @@ impl Simulator {
         self.absorb_particles(&pose, fresh_after, &mut info.landed);
         self.counters.lap(Stage::Conversions);
         self.counters.end();
+        info.rethrown = self.rethrown;
         self.steps += 1;
         self.last_info = info;
         info
@@ -433,10 +446,16 @@ impl Simulator {
         let patches = self.inner.patches(p.release_patch);
         let held: f64 = patches.iter().map(|c| c.1).sum();
         let (_, volume) = self.inner.take_all();
+        if held <= 0.0 {
+            // heights that hold nothing: what the count says goes nowhere else
+            self.spilled += volume;
+            return true;
+        }
         // the patches carry exactly what the pan held
-        let scale = if held > 0.0 { volume / held } else { 0.0 };
+        let scale = volume / held;
         for (at, v) in patches {
             ps.add(conversion::to_world(at, pose.velocity, v * scale, p.particle_radius, (&r, pose.position)));
+            self.rethrown.add(v * scale, at.xy());
             self.counts.inner_to_outer += 1;
         }
         true
@@ -519,7 +538,9 @@ impl Simulator {
             spreading.advance(dt);
             let r = pose.rotation.to_rotation_matrix().into_inner();
             let shape = spreading.shape_over_pan(&r, to.z.max(0.0));
-            up.ellipsoid = Ellipsoid::from_shape(to, &(r.transpose() * shape * r)).at_least(conversion::r_min(field.l));
+            if let Some(e) = Ellipsoid::from_shape(to, &(r.transpose() * shape * r)) {
+                up.ellipsoid = e.at_least(conversion::r_min(field.l));
+            }
         }
         if up.prisms.is_empty() && !field.contains(to) {
             let dir = if (to - from).norm() > 0.0 { to - from } else { up.velocity };

@@ -90,7 +90,6 @@ impl Spreading {
 }
 
 #[cfg(test)]
-#[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::Vector3;

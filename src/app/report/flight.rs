@@ -100,7 +100,8 @@ pub struct Toss {
     /// Where the centroid's parabola comes back down to its launch height
     /// over the pan's bottom, pan frame (m).
     pub meets_pan: Option<nalgebra::Vector2<f64>>,
-    /// The rice that landed in the pan since the throw.
+    /// The rice that landed in the pan since the throw (less what landed and
+    /// was thrown up again; it may hold particles of an earlier toss).
     pub landed: crate::sim::Landed,
 }
 
@@ -133,9 +134,10 @@ impl Toss {
         if self.meets_pan.is_none() && s > v0.z / GRAVITY && in_pan.z <= self.launch_height {
             self.meets_pan = Some(in_pan.xy());
         }
-        let landed = sim.last_step().landed;
-        self.landed.volume += landed.volume;
-        self.landed.moment += landed.moment;
+        // what landed, less what landed and was thrown up again
+        let (landed, again) = (sim.last_step().landed, sim.last_step().rethrown);
+        self.landed.volume += landed.volume - again.volume;
+        self.landed.moment += landed.moment - again.moment;
         let Some(air) = sim.air_rice(self.after_id).filter(|a| a.volume >= 0.9 * self.thrown) else { return };
         if self.apex.is_none_or(|(_, z, _)| air.centroid.z > z) {
             self.apex = Some((sim.time(), air.centroid.z, air.vertical_spread));
@@ -159,7 +161,8 @@ impl TossLog {
         let throws = sim.conversions().inner_to_upper;
         if throws > self.throws {
             self.throws = throws;
-            let after_id = sim.last_particle_id();
+            // particles made from the throw on belong to the toss
+            let after_id = sim.toss_first_particle().saturating_sub(1);
             if let (Some(air), Some(up)) = (sim.air_rice(after_id), sim.upper.as_ref()) {
                 let pose = sim.pose();
                 let v = pose.rotation * up.velocity + pose.velocity;
@@ -216,14 +219,8 @@ fn median_and(v: &[f64], worse: fn(f64, f64) -> f64) -> Option<(f64, f64)> {
 
 /// Replays recording `name` for its flight figures, at the steps `steps_hz`.
 pub fn flight_figures(name: &str, steps_hz: &[f64]) -> anyhow::Result<FlightFigures> {
-    let rec = crate::recording::read(&super::root().join("recordings").join(format!("{name}.jsonl")))?;
-    let scene = |hz: f64| crate::sim::Scene {
-        heightfield_cells: 21,
-        field_layers: 23,
-        dt: 1.0 / hz,
-        texture_sliding: false,
-        ..crate::sim::Scene::default()
-    };
+    let rec = super::harness::bundled(name)?;
+    let scene = |hz: f64| super::harness::grid_scene(21, 1.0 / hz);
     let total = scene(240.0).rice_volume;
     let mut log = TossLog::default();
     super::harness::replay_observed(&rec, scene(240.0), &mut |sim| log.observe(sim))?;

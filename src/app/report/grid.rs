@@ -9,8 +9,7 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::harness::{heightfield_l1, replay_scene, rmse};
-use super::plan::{GridPlan, root};
-use crate::recording;
+use super::plan::GridPlan;
 use crate::sim::Scene;
 use crate::sim::params::Model;
 use crate::stats::{log_slope, percentile};
@@ -92,7 +91,7 @@ pub fn grid_table(plan: &GridPlan, tick: &mut dyn FnMut()) -> Result<GridTable> 
     let mut table = GridTable::default();
     let total = Scene::default().rice_volume;
     for name in &plan.recordings {
-        let rec = recording::read(&root().join("recordings").join(format!("{name}.jsonl")))?;
+        let rec = super::harness::bundled(name)?;
         let run = |n: usize, model: Model| {
             replay_scene(
                 &rec,

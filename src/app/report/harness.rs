@@ -31,12 +31,20 @@ pub struct Replayed {
     pub air: Vec<bool>,
 }
 
+/// The bundled recording `name` (`recordings/NAME.jsonl`).
+pub fn bundled(name: &str) -> Result<Recording> {
+    Ok(recording::read(&super::root().join("recordings").join(format!("{name}.jsonl")))?)
+}
+
+/// The default scene on `n²` heightfield cells and `n + 2` field layers at
+/// step `dt`, without the texture (the report's grid runs).
+pub fn grid_scene(n: usize, dt: f64) -> Scene {
+    Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() }
+}
+
 /// Replays `rec` with `n²` heightfield cells and `dt`, timed.
 pub fn replay(rec: &Recording, n: usize, dt: f64) -> Result<Replayed> {
-    replay_scene(
-        rec,
-        Scene { heightfield_cells: n, field_layers: n + 2, dt, texture_sliding: false, ..Scene::default() },
-    )
+    replay_scene(rec, grid_scene(n, dt))
 }
 
 /// Replays `rec` in `scene` (the default fusion), timed, sampling the CoM at 120 Hz.

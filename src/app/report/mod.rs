@@ -25,7 +25,7 @@ pub use fusion::{
     FusionRun, SESSION_SEEDS, ScriptFusionRun, fusion_runs, read_truth, score_recording, score_session,
     script_fusion_runs,
 };
-pub use harness::{Replayed, replay_observed, replay_scene};
+pub use harness::{Replayed, bundled, grid_scene, replay_observed, replay_scene};
 pub use peer::{PeerRun, read_peer};
 pub use plan::{GRIDS, GridPlan, Machine, Plan, STEPS_HZ, THESIS_FPS, root};
 pub use run::{Report, command, run};

@@ -8,8 +8,7 @@ use serde::Serialize;
 use super::flight::{Ballistic, flight};
 use super::grid::StepCost;
 use super::harness::{heightfield_l1, replay, rmse};
-use super::plan::{GRIDS, Plan, root};
-use crate::recording;
+use super::plan::{GRIDS, Plan};
 use crate::sim::Scene;
 use crate::stats::{log_slope, percentile};
 
@@ -63,8 +62,7 @@ pub struct GridRun {
 
 /// The grid runs of one recording, the reference (finest, smallest step) first.
 pub fn grid_runs(name: &str, plan: &Plan, tick: &mut dyn FnMut()) -> Result<(Vec<GridRun>, Option<Ballistic>)> {
-    let path = root().join("recordings").join(format!("{name}.jsonl"));
-    let rec = recording::read(&path)?;
+    let rec = super::harness::bundled(name)?;
     let total = Scene::default().rice_volume;
     let reference = replay(&rec, 39, 1.0 / 960.0)?;
     tick();
