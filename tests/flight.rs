@@ -265,3 +265,51 @@ fn a_toss_spreads_in_height_as_it_flies_and_lands_where_it_comes_down() {
         assert!(sim.totals().spilled < 1e-9, "{:?}", sim.totals());
     }
 }
+
+#[test]
+fn crumbs_that_landed_under_a_flying_group_do_not_take_the_field_from_it() {
+    let dt = 1.0 / 240.0;
+    let mut sim = sim_with_dt(dt);
+    // a toss 20 cm high: at 0.4 s the rice is high in the air
+    for k in 0..(0.4 / dt).round() as usize {
+        sim.step(&toss(k as f64 * dt));
+    }
+    assert_eq!(sim.conversions().inner_to_upper, 1);
+    assert!(sim.upper.is_some() && sim.totals().inner < 1e-9, "{:?}", sim.totals());
+    let flying = sim.totals().upper;
+    // 2 cm³ of crumbs in the pan, and the pan drops away faster than g for a step
+    let ratio = sim.scene().params.deposit_height_ratio;
+    sim.inner.deposit(2e-6, nalgebra::Vector2::zeros(), 0.03, ratio);
+    let mut pose = toss(0.4);
+    pose.acceleration.z = -2.0 * GRAVITY;
+    let before = sim.last_particle_id();
+    sim.step(&pose);
+    let c = sim.conversions();
+    assert_eq!(c.inner_to_upper, 1, "the crumbs did not take the field");
+    assert!(c.inner_to_outer > 0 && sim.last_particle_id() > before, "{c:?}");
+    assert_eq!(sim.totals().inner, 0.0);
+    assert!((sim.last_step().rethrown.volume - 2e-6).abs() < 1e-15, "{:?}", sim.last_step().rethrown);
+    // the flying group is the same rice
+    assert!((sim.totals().upper - flying).abs() < 1e-12 * flying, "{} vs {flying}", sim.totals().upper);
+}
+
+#[test]
+fn the_spread_of_the_rice_in_the_air_counts_each_particle_s_own_height() {
+    let mut sim = Simulator::new(Scene { rice_volume: 0.0, ..Scene::default() }, 1).unwrap();
+    let at = |z: f64, id: u64| chahan::sim::particles::Particle {
+        position: Vector3::new(0.0, 0.0, z),
+        velocity: Vector3::zeros(),
+        volume: 1e-6,
+        radius: 0.01,
+        id,
+    };
+    sim.add_particles([at(0.1, 0), at(0.2, 0)]);
+    let air = sim.air_rice(0).unwrap();
+    // ±5 cm about 15 cm, and each sphere's own r²/5
+    let want = (0.05f64.powi(2) + 0.01f64.powi(2) / 5.0).sqrt();
+    assert!((air.centroid.z - 0.15).abs() < 1e-12 && (air.vertical_spread - want).abs() < 1e-12, "{air:?}");
+    assert!((air.volume - 2e-6).abs() < 1e-18);
+    // particles up to an id are left out
+    let last = sim.last_particle_id();
+    assert!(sim.air_rice(last).is_none());
+}
