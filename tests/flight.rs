@@ -313,3 +313,16 @@ fn the_spread_of_the_rice_in_the_air_counts_each_particle_s_own_height() {
     let last = sim.last_particle_id();
     assert!(sim.air_rice(last).is_none());
 }
+
+#[test]
+fn the_bundled_tosses_linger_at_their_apex_as_free_fall_does() {
+    // the report's measure: the flights with all but 1 % of the rice off the
+    // bottom, against the parabola from their first two samples
+    let rec = chahan::app::report::bundled("tosses").unwrap();
+    let r = chahan::app::report::replay_scene(&rec, chahan::app::report::grid_scene(21, 1.0 / 240.0)).unwrap();
+    let b = chahan::app::report::flight("tosses", &r).unwrap();
+    println!("{b:?}");
+    assert!(b.flights >= 3, "{b:?}");
+    let (model, free) = (b.model_near_apex_s, b.parabola_near_apex_s);
+    assert!((model - free).abs() <= 0.1 * free, "{model} s within 1 cm of the apex, free fall {free} s");
+}

@@ -190,6 +190,24 @@ pub fn split_region(
     (0..count).map(|_| (cells[rng.random_range(0..cells.len())], volume)).collect()
 }
 
+/// Particles for rice in patches `(centre, share)` (pan frame) that hold
+/// `volume` (m³) in all: each gets its share of `volume`, so together they
+/// carry exactly that, and moves at `velocity_world`. Empty when the shares
+/// sum to nothing.
+pub fn patch_particles(
+    patches: &[(Vector3<f64>, f64)],
+    volume: f64,
+    velocity_world: Vector3<f64>,
+    radius: f64,
+    pose: (&Matrix3<f64>, Vector3<f64>),
+) -> Vec<Particle> {
+    let held: f64 = patches.iter().map(|c| c.1).sum();
+    if held <= 0.0 {
+        return Vec::new();
+    }
+    patches.iter().map(|&(at, share)| to_world(at, velocity_world, share * volume / held, radius, pose)).collect()
+}
+
 /// A particle from the field frame into the world.
 pub fn to_world(
     pos_field: Vector3<f64>,

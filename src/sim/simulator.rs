@@ -109,8 +109,6 @@ pub struct Simulator {
     /// The first particle id made since the last throw (granular model;
     /// `u64::MAX` before any).
     toss_first_id: u64,
-    /// What this step threw back up as particles (rice that had landed).
-    rethrown: Landed,
 }
 
 impl Simulator {
@@ -143,7 +141,6 @@ impl Simulator {
             counters: Counters::default(),
             rejected_poses: 0,
             toss_first_id: u64::MAX,
-            rethrown: Landed::default(),
         };
         sim.overflow_at_start();
         Ok(sim)
@@ -312,8 +309,7 @@ impl Simulator {
         let mut info = StepInfo { force, pose_rejected, ..StepInfo::default() };
 
         self.counters.begin();
-        self.rethrown = Landed::default();
-        let thrown = self.throw_up_if_leaving(force, dt, &pose);
+        let thrown = self.throw_up_if_leaving(force, dt, &pose, &mut info.rethrown);
         self.counters.lap(Stage::Conversions);
         if !thrown && self.inner.volume > 0.0 {
             info.inner = match self.granular {
@@ -335,7 +331,6 @@ impl Simulator {
         self.absorb_particles(&pose, fresh_after, &mut info.landed);
         self.counters.lap(Stage::Conversions);
         self.counters.end();
-        info.rethrown = self.rethrown;
         self.steps += 1;
         self.last_info = info;
         info
@@ -401,13 +396,13 @@ impl Simulator {
     /// world velocity, and the new group takes the field. The granular
     /// model also lets the group spread in height as it flies: its grains'
     /// speeds scatter by [`Params::launch_scatter`] ([`Spreading`]).
-    fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64, pose: &PanPose) -> bool {
+    fn throw_up_if_leaving(&mut self, force: Vector3<f64>, dt: f64, pose: &PanPose, rethrown: &mut Landed) -> bool {
         let Some(field) = self.field.as_ref() else { return false };
         if !(force.z > 0.0 && self.inner.volume > 0.0) {
             return false;
         }
         if self.world_flight() && self.inner.volume * self.scene.params.delta < field.e_up {
-            return self.throw_as_particles(pose);
+            return self.throw_as_particles(pose, rethrown);
         }
         // an empty field, or one whose group could fly on as particles
         let free = field.is_empty() || (self.world_flight() && self.release_group(pose));
@@ -438,26 +433,20 @@ impl Simulator {
     /// particles ([`Params::release_patch`] patches, with the pan's velocity)
     /// and the group keeps the field: a little rice that landed while the
     /// group falls does not take the field from it when the pan flickers
-    /// into a throw. False without an outer region.
-    fn throw_as_particles(&mut self, pose: &PanPose) -> bool {
-        let Some(ps) = self.particles.as_mut() else { return false };
+    /// into a throw. What was thrown goes into `rethrown`. False without an
+    /// outer region.
+    fn throw_as_particles(&mut self, pose: &PanPose, rethrown: &mut Landed) -> bool {
         let p = &self.scene.params;
-        let r = pose.rotation.to_rotation_matrix().into_inner();
         let patches = self.inner.patches(p.release_patch);
-        let held: f64 = patches.iter().map(|c| c.1).sum();
-        let (_, volume) = self.inner.take_all();
-        if held <= 0.0 {
-            // heights that hold nothing: what the count says goes nowhere else
-            self.spilled += volume;
-            return true;
+        let Some(volume) = self.particles.is_some().then(|| self.inner.take_all().1) else { return false };
+        let r = pose.rotation.to_rotation_matrix().into_inner();
+        let parts =
+            conversion::patch_particles(&patches, volume, pose.velocity, p.particle_radius, (&r, pose.position));
+        for (q, (at, _)) in parts.iter().zip(&patches) {
+            rethrown.add(q.volume, at.xy());
         }
-        // the patches carry exactly what the pan held
-        let scale = volume / held;
-        for (at, v) in patches {
-            ps.add(conversion::to_world(at, pose.velocity, v * scale, p.particle_radius, (&r, pose.position)));
-            self.rethrown.add(v * scale, at.xy());
-            self.counts.inner_to_outer += 1;
-        }
+        self.counts.inner_to_outer += parts.len() as u64;
+        self.add_or_spill(parts, volume);
         true
     }
 
@@ -466,21 +455,26 @@ impl Simulator {
     /// group's world velocity: 3.84 for the whole field at once), and the
     /// field is emptied. False without an outer region.
     fn release_group(&mut self, pose: &PanPose) -> bool {
-        let (Some(field), Some(ps)) = (self.field.as_mut(), self.particles.as_mut()) else { return false };
+        let (Some(field), true) = (self.field.as_mut(), self.particles.is_some()) else { return false };
         let p = &self.scene.params;
         let r = pose.rotation.to_rotation_matrix().into_inner();
         let velocity = r * self.upper.as_ref().map_or(Vector3::zeros(), |u| u.velocity) + pose.velocity;
-        let columns = field.patches(p.release_patch);
-        let held: f64 = columns.iter().map(|c| c.1).sum();
-        let e_up = field.take_all();
-        // the columns carry exactly what the field held
-        let scale = if held > 0.0 { e_up / held } else { 0.0 };
-        for (at, e) in columns {
-            ps.add(conversion::to_world(at, velocity, e * scale / p.delta, p.particle_radius, (&r, pose.position)));
-            self.counts.group_to_outer += 1;
-        }
+        let patches = field.patches(p.release_patch);
+        let volume = field.take_all() / p.delta;
+        let parts = conversion::patch_particles(&patches, volume, velocity, p.particle_radius, (&r, pose.position));
+        self.counts.group_to_outer += parts.len() as u64;
+        self.add_or_spill(parts, volume);
         self.upper = None;
         true
+    }
+
+    /// Adds `parts` to the outer particles; rice in patches that held
+    /// nothing (`parts` empty for `volume` > 0) is counted as spilled.
+    fn add_or_spill(&mut self, parts: Vec<Particle>, volume: f64) {
+        match self.particles.as_mut() {
+            Some(ps) if !parts.is_empty() => parts.into_iter().for_each(|q| ps.add(q)),
+            _ => self.spilled += volume,
+        }
     }
 
     /// The upper motion (3.16–3.26): counter-rotate the velocity and the
@@ -730,8 +724,7 @@ impl Simulator {
     /// It flies on, meets the pan, and lands on the rice there, as do
     /// particles entering while another group holds the field; only rice
     /// from before the last throw (dropped in, or flying since) makes a new
-    /// group in an empty field. Particles made this step (after id
-    /// `fresh_after`) land no sooner than the next.
+    /// group in an empty field ([`Simulator::land_on_surface`]).
     fn absorb_particles(&mut self, pose: &PanPose, fresh_after: u64, landed: &mut Landed) {
         let (world, first) = (self.world_flight(), self.toss_first_id);
         let leaving = self.upper.as_ref().is_some_and(|u| !u.prisms.is_empty());
@@ -748,24 +741,8 @@ impl Simulator {
         let busy = world && !field.is_empty();
         let (to_surface, entering): (Vec<Particle>, Vec<Particle>) =
             entering.into_iter().partition(|q| busy || (world && q.id >= first));
-        {
-            // the particles fly on until they reach the rice's surface in
-            // the pan and land there
-            let (landing, on): (Vec<Particle>, Vec<Particle>) = to_surface.into_iter().partition(|q| {
-                let at = to_pan(q.position);
-                q.id <= fresh_after && at.z <= self.inner.surface_at(at.xy()) + q.radius
-            });
-            ps.list.extend(on);
-            let ratio = self.scene.params.deposit_height_ratio;
-            let deposits: Vec<(f64, Vector2<f64>, f64)> =
-                landing.iter().map(|q| (q.volume, to_pan(q.position).xy(), q.radius.max(self.inner.l))).collect();
-            self.inner.deposit_all(&deposits, ratio);
-            deposits.iter().for_each(|&(v, at, _)| landed.add(v, at));
-            self.counts.outer_to_inner += landing.len() as u64;
-        }
-        if entering.is_empty() {
-            return;
-        }
+        self.land_on_surface(to_surface, pose, fresh_after, landed);
+        let (Some(field), true) = (self.field.as_mut(), !entering.is_empty()) else { return };
         let p = &self.scene.params;
         let centres: Vec<Vector3<f64>> = entering.iter().map(|q| to_pan(q.position)).collect();
         let velocities: Vec<Vector3<f64>> =
@@ -803,6 +780,25 @@ impl Simulator {
                 self.upper = Some(UpperMotion::new(ellipsoid, mean_v));
             }
         }
+    }
+
+    /// Particles over the pan that may not join the field (granular model)
+    /// fly on until they reach the rice's surface in the pan and land there
+    /// (outer → inner); particles made this step (after id `fresh_after`)
+    /// land no sooner than the next.
+    fn land_on_surface(&mut self, list: Vec<Particle>, pose: &PanPose, fresh_after: u64, landed: &mut Landed) {
+        let Some(ps) = self.particles.as_mut() else { return };
+        let to_pan = |x: Vector3<f64>| pose.rotation.inverse_transform_vector(&(x - pose.position));
+        let (landing, on): (Vec<Particle>, Vec<Particle>) = list.into_iter().partition(|q| {
+            let at = to_pan(q.position);
+            q.id <= fresh_after && at.z <= self.inner.surface_at(at.xy()) + q.radius
+        });
+        ps.list.extend(on);
+        let deposits: Vec<(f64, Vector2<f64>, f64)> =
+            landing.iter().map(|q| (q.volume, to_pan(q.position).xy(), q.radius.max(self.inner.l))).collect();
+        self.inner.deposit_all(&deposits, self.scene.params.deposit_height_ratio);
+        deposits.iter().for_each(|&(v, at, _)| landed.add(v, at));
+        self.counts.outer_to_inner += landing.len() as u64;
     }
 
     /// The probability field, for the debug layers (the viewer asks for it

@@ -20,7 +20,7 @@ mod run;
 mod upper_cost;
 mod work_precision;
 
-pub use flight::{Ballistic, MIN_TOSS_HEIGHT, Toss, TossLog};
+pub use flight::{Ballistic, MIN_TOSS_HEIGHT, Toss, TossLog, flight};
 pub use fusion::{
     FusionRun, SESSION_SEEDS, ScriptFusionRun, fusion_runs, read_truth, score_recording, score_session,
     script_fusion_runs,
