@@ -28,6 +28,13 @@ frame pouring flip 2.22
 frame chef chef 4.1
 frame wok_in_the_air wok 4.08
 frame wok_after wok 9.5
+# the report's plots, from this build's full report
+"$chahan" report --out "$tmp/report" >/dev/null
+for plot in work_precision cost_per_cells; do
+  cp "$tmp/report/$plot.png" "docs/$plot.png"
+done
 xvfb-run -a "$chahan" replay recordings/tosses.jsonl --speed 0.25 \
   --screenshot docs/window.png --screenshot-after 8.55 >/dev/null
+xvfb-run -a "$chahan" play --emulate --remote-model rvl-cnt-01-tr --script chef \
+  --screenshot docs/panel.png --screenshot-after 5 >/dev/null
 echo "remade: $(ls docs/*.png | tr '\n' ' ')"

@@ -65,7 +65,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Record { file, remote, script, seconds, seed }) => {
             app::record::command(&file, &app::record::RecordOptions::new(remote, script, seconds, seed))
         }
-        Some(Command::Report { quick, out, peer }) => app::report::command(quick, &out, peer.as_deref()),
+        Some(Command::Report { quick, out, peer, threads }) => {
+            app::report::command(quick, &out, peer.as_deref(), threads.map(usize::from))
+        }
         #[cfg(feature = "viewer")]
         Some(Command::Render { file, out, fps, at, width, height, layers, scene }) => {
             let opts = chahan::render::RenderOptions {

@@ -69,6 +69,9 @@ impl SceneFile {
 
     /// Checks every value (the simulator checks its part again when it starts).
     pub fn validate(&self) -> Result<(), SceneError> {
+        if let Some((key, value, range)) = self.fusion.out_of_range() {
+            return Err(SceneError::Range { key, value, range });
+        }
         self.sim.validate().map(|_| ())
     }
 }
@@ -162,5 +165,10 @@ mod tests {
     fn out_of_range_values_name_the_key() {
         let e = SceneFile::parse(r#"{"rice_volume": -1}"#, Path::new("s.json")).unwrap_err();
         assert!(matches!(e, SceneFileError::Invalid { source: SceneError::Range { key: "rice_volume", .. }, .. }));
+        let e = SceneFile::parse(r#"{"fusion": {"home_time": 0}}"#, Path::new("s.json")).unwrap_err();
+        assert!(
+            matches!(e, SceneFileError::Invalid { source: SceneError::Range { key: "fusion.home_time", .. }, .. }),
+            "{e}"
+        );
     }
 }

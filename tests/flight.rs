@@ -35,23 +35,39 @@ fn replay_steps(name: &str, dt: f64, each: &mut dyn FnMut(&Pipeline)) {
 }
 
 #[test]
-fn the_pan_s_acceleration_is_the_change_of_its_velocity_at_every_step_of_every_recording() {
+fn the_pan_s_acceleration_is_the_change_of_its_velocity_while_it_moves_in_every_recording() {
     for name in ALL {
         let dt = 1.0 / 240.0;
         let (mut last, mut worst, mut farthest, mut steps) = (None::<PanPose>, 0.0f64, 0.0f64, 0);
+        let (mut still, mut homing) = (0, 0.0f64);
         replay_steps(name, dt, &mut |p| {
             let pose = *p.sim().pose();
             if let Some(l) = last {
-                worst = worst.max(((pose.velocity - l.velocity) / dt - pose.acceleration).norm());
+                // the remote still: the pan at rest (its velocity's error
+                // dropped); moving: the velocity's change is the acceleration
+                if pose.velocity == Vector3::zeros() && pose.acceleration == Vector3::zeros() {
+                    still += 1;
+                } else {
+                    worst = worst.max(((pose.velocity - l.velocity) / dt - pose.acceleration).norm());
+                }
+                // beyond its motion the position only returns home after a
+                // stillness (a correction of the estimate, not a motion the
+                // rice feels), without a jump
                 let dp = pose.position - l.position - l.velocity * dt - pose.acceleration * (0.5 * dt * dt);
-                assert!(dp.norm() < 1e-12, "{name}: the position moved by {dp:?} more than its motion");
+                homing = homing.max(dp.norm());
             }
             farthest = farthest.max(pose.position.norm());
             steps += 1;
             last = Some(pose);
         });
-        println!("{name}: |Δv/dt − a| ≤ {worst:.1e} m/s², |p| ≤ {farthest:.3} m over {steps} steps");
+        println!(
+            "{name}: |Δv/dt − a| ≤ {worst:.1e} m/s², |p| ≤ {farthest:.3} m over {steps} steps; \
+             still in {still}, the way home ≤ {:.2} mm per step",
+            homing * 1e3
+        );
         assert!(steps > 1000, "{name}: {steps} steps");
+        // (`home_speed`, 2 m/s, is 8.3 mm per step)
+        assert!(homing < 8.5e-3, "{name}: the pan jumped {homing} m home in a step");
         assert!(worst <= 1e-9, "{name}: |Δv/dt − a| up to {worst} m/s²");
         assert!(farthest < 0.3, "{name}: the pan drifted {farthest} m from rest");
     }

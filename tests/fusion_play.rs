@@ -7,19 +7,36 @@ use chahan::experiments::{run_session, scored_sessions};
 use chahan::fusion::{Filter, FusionParams};
 use chahan::remote::sessions::{Kind, PlaySession};
 
+/// The tilt targets over every scored session, whole: mean ≤ 1.5°, worst
+/// ≤ 3°, and on each session the default no more than 0.25° worse than the
+/// plain `vqf` reference.
 #[test]
-fn the_mean_tilt_error_over_every_scored_session_is_within_the_target() {
-    let params = FusionParams::default();
+fn every_scored_session_meets_the_tilt_targets() {
+    let (default, vqf) = (FusionParams::default(), FusionParams::for_filter(Filter::Vqf));
     let rmses: Vec<f64> = scored_sessions(false)
         .iter()
         .map(|s| {
-            let r = run_session(s.as_ref(), &params).unwrap();
-            println!("{}: rmse {:.2}°, max {:.2}°", r.script, r.rmse_deg, r.max_deg);
+            let r = run_session(s.as_ref(), &default).unwrap();
+            let reference = run_session(s.as_ref(), &vqf).unwrap();
+            println!("{}: rmse {:.2}° (vqf {:.2}°), max {:.2}°", r.script, r.rmse_deg, reference.rmse_deg, r.max_deg);
+            assert!(
+                r.rmse_deg <= reference.rmse_deg + 0.25,
+                "{}: {:.2}° against vqf's {:.2}°",
+                r.script,
+                r.rmse_deg,
+                reference.rmse_deg
+            );
             r.rmse_deg
         })
         .collect();
     let mean = rmses.iter().sum::<f64>() / rmses.len() as f64;
-    assert!(rmses.len() > 20 && mean <= 1.5, "mean {mean:.2}° over {} sessions", rmses.len());
+    let worst = rmses.iter().copied().fold(0.0, f64::max);
+    println!("mean {mean:.2}°, worst {worst:.2}°");
+    assert!(
+        rmses.len() > 20 && mean <= 1.5 && worst <= 3.0,
+        "mean {mean:.2}°, worst {worst:.2}° over {} sessions",
+        rmses.len()
+    );
 }
 
 #[test]
@@ -32,5 +49,11 @@ fn zero_velocity_updates_keep_the_pan_with_the_hand_between_tosses() {
         assert!(zupt.stops >= 10, "seed {seed}: {zupt:?}");
         assert!(zupt.moving_max_m < 0.5 * spring.moving_max_m, "seed {seed}: {zupt:?} vs {spring:?}");
         assert!(zupt.after_stop_max_m < 0.5 * spring.after_stop_max_m, "seed {seed}: {zupt:?} vs {spring:?}");
+        // the targets are 2 cm while moving and 0.5 cm 0.1 s after a stop
+        // (the first not met: see the README); these bounds hold what is measured
+        assert!(zupt.moving_max_m < 0.036 && zupt.after_stop_max_m < 0.012, "seed {seed}: {zupt:?}");
+        // the return home after a stop is not a push the rice feels: in the
+        // tossing band the acceleration is within a few per cent of its RMS
+        assert!(zupt.band_acc_rmse < 0.05 * zupt.band_acc_rms, "seed {seed}: {zupt:?}");
     }
 }

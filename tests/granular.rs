@@ -121,7 +121,10 @@ fn held_at_60_degrees_most_of_the_rice_leaves_within_2_s() {
 #[test]
 fn held_at_90_degrees_all_of_it_leaves_as_particles_and_falls() {
     for n in GRIDS {
-        let mut sim = Simulator::new(scene(n), 1).unwrap();
+        // the table a metre down: the pan's low wall would reach into one a
+        // hand's breadth below
+        let p = Params { floor_z: Some(-1.0), ..Params::default() };
+        let mut sim = Simulator::new(Scene { params: p, ..scene(n) }, 1).unwrap();
         hold(&mut sim, PanPose::tilted(0.5 * std::f64::consts::PI, 0.0), 0.3);
         // pitch +90° about x: the low wall is at −y; the rice leaves over it as particles
         let ps = sim.particles();
@@ -132,6 +135,11 @@ fn held_at_90_degrees_all_of_it_leaves_as_particles_and_falls() {
         // all of it, but for rounding's crumbs
         assert!(t.inner + t.upper + t.outer < 1e-9 * 1.2e-3, "{n}²: {t:?}");
         assert!((t.spilled - 1.2e-3).abs() < 1e-12, "{n}²");
+        // and it all lies on the table, below where it left
+        let table = sim.table();
+        assert!((table.volume() - t.spilled).abs() < 1e-12, "{n}²: {}", table.volume());
+        let c = table.centre().unwrap();
+        assert!(c.y < 0.0 && c.y > -0.4 && c.x.abs() < 0.05, "{n}²: {c:?}");
     }
 }
 

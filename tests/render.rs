@@ -28,6 +28,11 @@ fn stats(pixels: &[[u8; 4]], w: usize) -> (f64, f64, f64) {
     (sd, count as f64 / pixels.len() as f64, interior as f64 / count.max(1) as f64)
 }
 
+/// The pixels of columns `x` and rows `y` of a frame `w` wide.
+fn crop(pixels: &[[u8; 4]], w: usize, x: std::ops::Range<usize>, y: std::ops::Range<usize>) -> Vec<[u8; 4]> {
+    y.flat_map(|j| pixels[j * w + x.start..j * w + x.end].to_vec()).collect()
+}
+
 /// 2×2 block means.
 fn downsample(pixels: &[[u8; 4]], w: usize) -> Vec<[u8; 4]> {
     let h = pixels.len() / w;
@@ -54,17 +59,24 @@ fn skipped(why: &str) {
     let _ = std::io::stderr().lock().write_all(format!("{test}: skipped: {why}\n").as_bytes());
 }
 
-#[test]
-fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
-    let offscreen = match Offscreen::new() {
-        Ok(o) => o,
+/// Whether an EGL device renders here; where none does, says so (and fails
+/// under `CHAHAN_REQUIRE_XVFB`).
+fn offscreen_works() -> bool {
+    match Offscreen::new() {
+        Ok(_) => true,
         Err(e) => {
             assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
             skipped(&e.to_string());
-            return;
+            false
         }
-    };
-    drop(offscreen);
+    }
+}
+
+#[test]
+fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
+    if !offscreen_works() {
+        return;
+    }
     let dir = std::env::temp_dir().join(format!("chahan-render-{}", std::process::id()));
     let frame = |t: f64| bundled_frame("tosses", t, &dir.join(format!("{t}")));
     // (the surface's rice texture has darker gaps between grains: judge
@@ -81,9 +93,7 @@ fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
 
 #[test]
 fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
-    if let Err(e) = Offscreen::new() {
-        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
-        skipped(&e.to_string());
+    if !offscreen_works() {
         return;
     }
     let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tosses.jsonl");
@@ -106,9 +116,7 @@ fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
 
 #[test]
 fn render_takes_a_scene_like_replay_and_refuses_a_bad_one() {
-    if let Err(e) = Offscreen::new() {
-        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
-        skipped(&e.to_string());
+    if !offscreen_works() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("chahan-render-scene-{}", std::process::id()));
@@ -134,9 +142,13 @@ fn render_takes_a_scene_like_replay_and_refuses_a_bad_one() {
 
 /// One 320×240 frame of the bundled recording `name` at `t`, into `dir`.
 fn bundled_frame(name: &str, t: f64, dir: &Path) -> Vec<[u8; 4]> {
+    scene_frame(name, t, dir, None)
+}
+
+/// [`bundled_frame`] in the scene of file `scene`.
+fn scene_frame(name: &str, t: f64, dir: &Path, scene: Option<std::path::PathBuf>) -> Vec<[u8; 4]> {
     let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings").join(format!("{name}.jsonl"));
-    let opts =
-        RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240, layers: Default::default(), scene: None };
+    let opts = RenderOptions { fps: 30.0, at: Some(t), width: 320, height: 240, layers: Default::default(), scene };
     let files = render_recording(&rec, dir, &opts).unwrap();
     assert_eq!(files.len(), 1);
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
@@ -149,16 +161,16 @@ fn bundled_frame(name: &str, t: f64, dir: &Path) -> Vec<[u8; 4]> {
 
 #[test]
 fn the_wok_is_drawn_as_a_bowl_with_the_rice_lying_in_it() {
-    if let Err(e) = Offscreen::new() {
-        assert!(std::env::var_os("CHAHAN_REQUIRE_XVFB").is_none(), "CHAHAN_REQUIRE_XVFB is set but: {e}");
-        skipped(&e.to_string());
+    if !offscreen_works() {
         return;
     }
     let dir = std::env::temp_dir().join(format!("chahan-render-wok-{}", std::process::id()));
     // after the tossing, the rice at rest in the bowl's bottom: a surface
     let rest = bundled_frame("wok", 9.5, &dir.join("rest"));
-    let (sd, rice, solid) = stats(&downsample(&rest, 320), 160);
-    assert!(sd > 10.0 && rice > 0.03 && solid > 0.7, "the rice lies as a surface: {sd} {rice} {solid}");
+    let (sd, _, _) = stats(&rest, 320);
+    // (judged in the bowl's middle: what spilled lies on the table as grains)
+    let (_, rice, solid) = stats(&downsample(&crop(&rest, 320, 100..220, 80..150), 120), 60);
+    assert!(sd > 10.0 && rice > 0.3 && solid > 0.7, "the rice lies as a surface: {sd} {rice} {solid}");
     // the bowl is deeper than a flat pan's wall: its dark inside spans the
     // frame's middle rows from well above the rice to below it
     let dark = |p: &[u8; 4]| u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2]) < 200;
@@ -168,5 +180,82 @@ fn the_wok_is_drawn_as_a_bowl_with_the_rice_lying_in_it() {
     let air = bundled_frame("wok", 4.08, &dir.join("air"));
     let (_, rice, grains) = stats(&downsample(&air, 320), 160);
     assert!(rice > 0.01 && grains < solid - 0.2, "grains in the air: {rice} {grains}");
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Dark pixels (the pan's steel showing through) with rice on nearly all
+/// sides: at least 90 % of the 9×9 square around them rice-coloured.
+fn specks(pixels: &[[u8; 4]], w: usize) -> usize {
+    let dark = |p: &[u8; 4]| u32::from(p[0]) + u32::from(p[1]) + u32::from(p[2]) < 200;
+    let h = pixels.len() / w;
+    (4..h - 4)
+        .flat_map(|y| (4..w - 4).map(move |x| (x, y)))
+        .filter(|&(x, y)| dark(&pixels[y * w + x]))
+        .filter(|&(x, y)| {
+            let around = (y - 4..=y + 4).flat_map(|j| (x - 4..=x + 4).map(move |i| (i, j)));
+            around.filter(|&(i, j)| lit_rice(&pixels[j * w + i])).count() >= 73
+        })
+        .count()
+}
+
+#[test]
+fn a_tilt_held_renders_the_rice_without_a_dark_speck() {
+    if !offscreen_works() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("chahan-render-specks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for n in [41, 81] {
+        let scene = dir.join(format!("scene-{n}.json"));
+        std::fs::write(&scene, format!(r#"{{"heightfield_cells": {n}, "field_layers": {}}}"#, n + 2)).unwrap();
+        // `slide` 4 s in: the pan held at 20°
+        let mut frame = scene_frame("slide", 4.0, &dir.join(format!("{n}")), Some(scene));
+        let (_, rice, _) = stats(&frame, 320);
+        assert!(rice > 0.05, "{n}²: the rice is in view: {rice}");
+        assert_eq!(specks(&frame, 320), 0, "{n}²: a dark speck inside the rice");
+        // the detector sees one: a 2×2 hole painted into the rice's middle
+        let middle = (0..frame.len()).find(|&i| deep_in_rice(&frame, 320, i)).unwrap();
+        for d in [0, 1, 320, 321] {
+            frame[middle + d] = [30, 30, 35, 255];
+        }
+        assert!(specks(&frame, 320) >= 4, "{n}²: the painted hole is found");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Whether pixel `i` lies 6 px or more inside rice on every side.
+fn deep_in_rice(pixels: &[[u8; 4]], w: usize, i: usize) -> bool {
+    let (x, y, h) = (i % w, i / w, pixels.len() / w);
+    x >= 6
+        && y >= 6
+        && x + 7 < w
+        && y + 7 < h
+        && (y - 6..=y + 7).all(|j| (x - 6..=x + 7).all(|k| lit_rice(&pixels[j * w + k])))
+}
+
+/// Rice-coloured, its shaded side too: light and warm.
+fn lit_rice(p: &[u8; 4]) -> bool {
+    p[0] > 150 && p[1] > 140 && p[0] >= p[2].saturating_add(8)
+}
+
+#[test]
+fn rice_that_fell_out_lies_on_the_table() {
+    if !offscreen_works() {
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("chahan-render-table-{}", std::process::id()));
+    // `flip` at its end: the pan is empty, all its rice on the table below
+    let frame = bundled_frame("flip", 6.0, &dir);
+    let rows = |from: usize, to: usize| {
+        let part = &frame[from * 320..to * 320];
+        part.iter().filter(|p| lit_rice(p)).count() as f64 / part.len() as f64
+    };
+    // the table starts about a quarter down the frame; under the pan's
+    // front edge (the lower third) the heap shows
+    let (sky, low) = (rows(0, 60), rows(160, 240));
+    println!("rice: sky {sky}, lower third {low}");
+    // (nothing flies then: what landed past the table top is on the floor)
+    assert!(sky == 0.0, "no rice in the sky: {sky}");
+    assert!(low > 0.02, "the spilled rice shows on the table: {low}");
     std::fs::remove_dir_all(dir).ok();
 }

@@ -94,3 +94,53 @@ fn the_quick_report_writes_markdown_json_and_plots() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     std::fs::remove_dir_all(out).ok();
 }
+
+/// The report's runs on two threads give what one thread gives, bit for
+/// bit (only the timings differ): replays of both models with and without
+/// their tosses followed, a wok toss and its mixing.
+#[test]
+fn runs_on_two_threads_are_bit_identical_to_one() {
+    use chahan::experiments::{Job, RunKey, Runs};
+    use chahan::sim::params::Model;
+    let (tosses, flip) = (RunKey::granular("tosses", 11, 240.0), RunKey::granular("flip", 11, 480.0));
+    let thesis = RunKey { model: Model::Thesis, ..RunKey::granular("slide", 11, 240.0) };
+    let needs = [
+        ("a", Job::Replay(tosses, true)),
+        ("a", Job::Replay(flip, false)),
+        ("b", Job::Replay(thesis, false)),
+        ("b", Job::Toss(11, 240)),
+        ("b", Job::Mixing(11, 240, 2.7, 1.0)),
+        ("c", Job::Replay(tosses, false)),
+    ];
+    let one = Runs::execute(&needs, 1, &|| {}).unwrap();
+    let two = Runs::execute(&needs, 2, &|| {}).unwrap();
+    assert_eq!((one.len(), two.len()), (5, 5), "the same run asked twice runs once");
+    for key in [tosses, flip, thesis] {
+        let (a, b) = (one.replay(key).unwrap(), two.replay(key).unwrap());
+        assert!(a.com == b.com && a.heights == b.heights && a.rows == b.rows && a.air == b.air, "{key:?}");
+        assert_eq!((a.spilled, a.drift, a.made, a.sim_seconds), (b.spilled, b.drift, b.made, b.sim_seconds));
+    }
+    assert_eq!(one.tosses(tosses).unwrap().tosses, two.tosses(tosses).unwrap().tosses);
+    let (a, b) = (one.toss(11, 240.0).unwrap(), two.toss(11, 240.0).unwrap());
+    assert_eq!(serde_json::to_string(a).unwrap(), serde_json::to_string(b).unwrap());
+    let (a, b) = (one.mixing(11, 240.0, 2.7, 1.0).unwrap(), two.mixing(11, 240.0, 2.7, 1.0).unwrap());
+    assert_eq!(serde_json::to_string(a).unwrap(), serde_json::to_string(b).unwrap());
+}
+
+/// Every report plot the README shows is this build's: docs/make-pictures.sh
+/// copies it from a full `chahan report`, and the report writes it.
+#[test]
+fn the_readmes_report_plots_come_from_the_report() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let script = std::fs::read_to_string(root.join("docs/make-pictures.sh")).unwrap();
+    let shown: Vec<&str> = ["work_precision", "cost_per_cells", "tilt_error"]
+        .into_iter()
+        .filter(|p| readme.contains(&format!("(docs/{p}.png)")))
+        .collect();
+    assert!(shown.contains(&"work_precision") && shown.contains(&"cost_per_cells"), "{shown:?}");
+    assert!(script.contains("\"$chahan\" report --out \"$tmp/report\""), "the script runs the full report");
+    for p in shown {
+        assert!(script.contains(p) && script.contains("cp \"$tmp/report/$plot.png\" \"docs/$plot.png\""), "{p}");
+    }
+}

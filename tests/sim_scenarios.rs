@@ -85,6 +85,16 @@ fn turning_the_pan_over_empties_it_onto_the_floor() {
     assert!(end.spilled > 0.999 * RICE, "{end:?}");
     assert!(sim.conversions().upper_to_outer > 0);
     assert!(drift(&rows) < 1e-12);
+    // what fell lies on the table, all of it, under the pan (turned over about
+    // x: the rice pours out toward ±y, within the pan's reach)
+    let table = sim.table();
+    assert!((table.volume() - end.spilled).abs() < 1e-12 * RICE, "{} of {}", table.volume(), end.spilled);
+    let patches = table.patches();
+    assert!(patches.iter().all(|(c, _)| c.norm() < 0.4), "{patches:?}");
+    let centre = table.centre().unwrap();
+    assert!(centre.norm() < 0.15, "{centre}");
+    // spread over more than a few grains' patches, not one heap
+    assert!(patches.len() > 20, "{} patches", patches.len());
 }
 
 #[test]
@@ -133,6 +143,12 @@ fn a_sideways_jerk_while_the_rice_is_up_throws_some_out() {
     assert!(end.spilled > 0.05 * RICE, "some fell out: {end:?}");
     assert!(end.spilled < RICE, "not all: {end:?}");
     assert!(drift(&rows) < 1e-12);
+    // the pan went on at 5.9 m/s along +x; the rice it left behind kept the
+    // little horizontal speed it had and lies on the table near where it flew
+    let table = sim.table();
+    assert!((table.volume() - end.spilled).abs() < 1e-12 * RICE);
+    let centre = table.centre().unwrap();
+    assert!(centre.norm() < 0.25, "{centre}");
 }
 
 #[test]

@@ -101,11 +101,14 @@ fn replay_opens_a_window_and_its_screenshot_shows_the_scene() {
     assert!(rice > 0.05, "the rice shows: {rice}");
     assert!(steel > 0.05, "the pan shows: {steel}");
     assert!(table > 0.1, "the table shows: {table}");
-    // the overlay: a dark box with white text at the top left
+    // the overlay: one line, white on a dark box at the top left
     let corner: Vec<[u8; 4]> =
-        (0..100).flat_map(|y| (0..500).map(move |x| (x, y))).map(|(x, y)| px[y * w + x]).collect();
+        (10..32).flat_map(|y| (10..500).map(move |x| (x, y))).map(|(x, y)| px[y * w + x]).collect();
     assert!(share(&corner, |p| p[0] > 200 && p[1] > 200 && p[2] > 200) > 0.01, "overlay text");
     assert!(share(&corner, |p| p[0] < 110 && p[1] < 110) > 0.5, "overlay box");
+    let below: Vec<[u8; 4]> =
+        (40..100).flat_map(|y| (10..500).map(move |x| (x, y))).map(|(x, y)| px[y * w + x]).collect();
+    assert!(share(&below, |p| p[0] < 110 && p[1] < 110) < 0.05, "only one line: the panel has the figures");
 }
 
 #[test]
@@ -279,7 +282,10 @@ fn a_click_on_the_panels_pause_button_stops_the_replay() {
     let run = |user: &str| {
         let shot = tmp("paused.png");
         let script = format!(
-            "{BIN} replay recordings/tosses.jsonl --screenshot {} --screenshot-after 4 & pid=$!; sleep 1.5; {user} wait $pid",
+            // (the click 1.5 s after the window shows: on a loaded machine
+            // it may take longer than that to open)
+            "{BIN} replay recordings/tosses.jsonl --screenshot {} --screenshot-after 4 & pid=$!; \
+             xdotool search --sync --onlyvisible --name 'chahan' >/dev/null; sleep 1.5; {user} wait $pid",
             shot.display()
         );
         let out = shell_under_xvfb(&xvfb, &script);
@@ -330,3 +336,142 @@ fn a_click_on_refill_fills_the_emptied_pan_in_live_play() {
 
 /// Where the panel's Refill button is in live play (a 1024-wide window).
 const REFILL_BUTTON: (u32, u32) = (820, 53);
+
+/// Where the panel's controls are in a 1024-wide window: in `play --emulate`
+/// (the emulated hand's buttons above them) and in a replay.
+const LIVE_WOK: (u32, u32) = (864, 203);
+const RECORD_BUTTON: (u32, u32) = (828, 375);
+const REPLAY_WOK: (u32, u32) = (864, 206);
+/// The replay's plots, without their legends: x, and y of the step's cost,
+/// the tilt, the volumes.
+const REPLAY_PLOTS: (std::ops::Range<usize>, [std::ops::Range<usize>; 3]) = (812..1016, [365..428, 445..508, 525..585]);
+
+/// The pixels of a screenshot in a rectangle.
+fn crop(w: usize, px: &[[u8; 4]], xs: std::ops::Range<usize>, ys: std::ops::Range<usize>) -> Vec<[u8; 4]> {
+    ys.flat_map(|y| xs.clone().map(move |x| (x, y))).map(|(x, y)| px[y * w + x]).collect()
+}
+
+/// The share of dark steel where a wok's bowl reaches out past a flat
+/// pan's wall (beside a flat pan the table shows there).
+fn bowl(w: usize, px: &[[u8; 4]]) -> f64 {
+    share(&crop(w, px, 125..165, 285..330), |p| p[0] < 80 && p[1] < 80 && p[2] < 80)
+}
+
+/// A user under one virtual display: `program` started in `dir`, then
+/// `user` run `after` seconds after its window shows; what the program wrote.
+fn session(xvfb: &Path, dir: &Path, program: &str, after: f64, user: &str) -> Output {
+    // every program is bounded: `timeout` ends it if the window never
+    // closes; on a loaded machine the window may take seconds to open
+    let script = format!(
+        "(cd '{}' && exec timeout 60 {program}) & pid=$!; \
+         xdotool search --sync --onlyvisible --name 'chahan' >/dev/null; sleep {after}; {user} wait $pid",
+        dir.display()
+    );
+    let out = shell_under_xvfb(xvfb, &script);
+    assert!(out.status.success(), "{}", text(&out));
+    out
+}
+
+#[test]
+fn choosing_the_wok_in_the_panel_rebuilds_the_live_pan_at_once_and_ends_the_recording() {
+    let Some(xvfb) = xvfb_run() else { return };
+    if !xdotool() {
+        return;
+    }
+    let dir = tmp("wok-recordings");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shoot = |name: &str, user: &str| {
+        let shot = tmp(name);
+        let program = format!("{BIN} play --emulate --screenshot {} --screenshot-after 4", shot.display());
+        let out = session(&xvfb, &dir, &program, 2.0, user);
+        let (w, _, px) = read_png(&shot);
+        (bowl(w, &px), String::from_utf8_lossy(&out.stderr).to_string())
+    };
+    let ((x, y), (rx, ry)) = (LIVE_WOK, RECORD_BUTTON);
+    let (flat, _) = shoot("live-flat.png", "");
+    // recording, then the wok: a recording holds one scene, so it ends there
+    let (wok, said) = shoot(
+        "live-wok.png",
+        &format!("xdotool mousemove {rx} {ry} click 1; sleep 0.5; xdotool mousemove {x} {y} click 1;"),
+    );
+    assert!(flat < 0.05, "beside the flat pan, the table: {flat}");
+    assert!(wok > 0.5, "the wok's bowl reaches out there: {wok}");
+    assert!(said.contains("the scene changed"), "{said}");
+}
+
+#[test]
+fn a_new_scene_in_a_replay_restarts_it_with_that_scene() {
+    let Some(xvfb) = xvfb_run() else { return };
+    if !xdotool() {
+        return;
+    }
+    let shot = tmp("replay-wok.png");
+    let program =
+        format!("{BIN} replay recordings/tosses.jsonl --screenshot {} --screenshot-after 4.5", shot.display());
+    let (x, y) = REPLAY_WOK;
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = session(&xvfb, here, &program, 2.5, &format!("xdotool mousemove {x} {y} click 1;"));
+    let (w, _, px) = read_png(&shot);
+    assert!(bowl(w, &px) > 0.5, "the replay goes on in the wok: {}", bowl(w, &px));
+    let simulated = simulated_s(&out);
+    assert!(simulated < 3.0, "restarted from 0 s about 2.5 s in: {simulated} s simulated since");
+}
+
+#[test]
+fn the_panel_plots_the_last_seconds() {
+    let Some(xvfb) = xvfb_run() else { return };
+    let shoot = |name: &str, after: f64| {
+        let shot = tmp(name);
+        let program =
+            format!("{BIN} replay recordings/tosses.jsonl --screenshot {} --screenshot-after {after}", shot.display());
+        session(&xvfb, Path::new(env!("CARGO_MANIFEST_DIR")), &program, 0.0, "");
+        let (w, _, px) = read_png(&shot);
+        REPLAY_PLOTS.1.map(|ys| crop(w, &px, REPLAY_PLOTS.0, ys))
+    };
+    let (early, late) = (shoot("plots-early.png", 1.5), shoot("plots-late.png", 3.5));
+    // the step's cost in its plot, the rice's line (inner) in the volumes'
+    let cost = share(&late[0], |p| p[1] > 190 && p[0] < 150 && p[2] < 150);
+    let inner = share(&late[2], |p| p[0] > 220 && p[1] > 205 && (150..200).contains(&p[2]));
+    assert!(cost > 0.001 && inner > 0.0008, "drawn: {cost} {inner}");
+    let (early, late) = (early.concat(), late.concat());
+    let changed = early.iter().zip(&late).filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 40)).count();
+    let changed = changed as f64 / early.len() as f64;
+    assert!(changed > 0.005, "the plots move on: {changed}");
+}
+
+#[test]
+fn a_recording_started_and_stopped_from_the_panel_replays() {
+    let Some(xvfb) = xvfb_run() else { return };
+    if !xdotool() {
+        return;
+    }
+    // in a folder of its own: the recordings get the panel's default names there
+    let dir = tmp("panel-recordings");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (x, y) = RECORD_BUTTON;
+    let click = format!("xdotool mousemove {x} {y} click 1;");
+    // start, stop 2.5 s later; start again and close the window with Q while it records
+    let user = format!("{click} sleep 2.5; {click} sleep 1; {click} sleep 1.5; xdotool mousemove 500 400 key q;");
+    let program = format!("{BIN} play --emulate --seconds 20");
+    let out = session(&xvfb, &dir, &program, 2.0, &user);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("stopped from the panel") && err.contains("the play ended"), "{}", text(&out));
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("chahan-")))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 2, "{files:?}");
+    for (file, seconds) in files.iter().zip([2.5, 1.5]) {
+        let rec = headless(&["replay", file.to_str().unwrap(), "--headless", "--json"]);
+        assert!(rec.status.success(), "{}", text(&rec));
+        let summary: serde_json::Value = serde_json::from_slice(&rec.stdout).unwrap();
+        let samples = summary["samples"].as_u64().unwrap() as f64;
+        assert!((samples - seconds * 100.0).abs() < 60.0, "{file:?}: {samples} samples in about {seconds} s");
+        let header: serde_json::Value =
+            serde_json::from_str(std::fs::read_to_string(file).unwrap().lines().next().unwrap()).unwrap();
+        assert_eq!(header["scene"]["pan"]["shape"], "flat", "the scene played is in the header");
+    }
+}

@@ -23,14 +23,34 @@ pub struct Granular {
     rim: Option<Rim>,
     /// The neighbour pairs the rest shape is measured on.
     repose: Repose,
-    /// Per cell, the bed's gradient and Hessian under its centre.
-    bed: Vec<(Vector2<f64>, Matrix2<f64>)>,
+    /// Per cell, the bed under its centre.
+    bed: Vec<CellBed>,
     /// The pan's angular velocity at the last step (rad/s, world).
     omega: Option<Vector3<f64>>,
     /// Per cell, the bed's normal load at the last step (m/s²; NaN before
     /// the first): where it has just turned negative, the rice left the bed
     /// within the step, at the instant found by interpolation.
     load: Vec<f64>,
+}
+
+/// The bed under a cell's centre.
+#[derive(Debug, Clone, PartialEq)]
+struct CellBed {
+    /// Its gradient.
+    grad: Vector2<f64>,
+    /// Its Hessian (1/m).
+    hess: Matrix2<f64>,
+    /// `√(1 + |∇b|²)`.
+    root: f64,
+    /// Its unit normal.
+    normal: Vector3<f64>,
+}
+
+impl CellBed {
+    fn new(grad: Vector2<f64>, hess: Matrix2<f64>) -> Self {
+        let root = (1.0 + grad.norm_squared()).sqrt();
+        Self { grad, hess, root, normal: Vector3::new(-grad.x, -grad.y, 1.0) / root }
+    }
 }
 
 /// The rice the bed no longer holds ([`Granular::lifting`]).
@@ -60,7 +80,7 @@ pub struct GranularStep {
 impl Granular {
     /// The rules for this pan and grid, the rice at rest.
     pub fn new(pan: &Pan, hf: &Heightfield) -> Self {
-        let bed = hf.centres.iter().map(|&m| (pan.bed_gradient(m), pan.bed_hessian(m))).collect();
+        let bed = hf.centres.iter().map(|&m| CellBed::new(pan.bed_gradient(m), pan.bed_hessian(m))).collect();
         Self {
             flow: Flow::new(pan, hf),
             rim: pan.bowl().is_none().then(|| Rim::new(pan, hf)),
@@ -133,12 +153,14 @@ impl Granular {
     pub fn lifting(&mut self, hf: &Heightfield, motion: &FrameMotion, dt: f64) -> Lifting {
         let mut out = Lifting::default();
         let mut depth = 0.0;
+        // the rice lying still in the pan: no bend, no Coriolis force
+        let still = self.flow.is_still();
         for &c in hf.inside_cells() {
             if hf.heights[c] <= 0.0 {
                 self.load[c] = f64::NAN;
                 continue;
             }
-            let (before, now) = (self.load[c], self.normal_load(hf, c, motion));
+            let (before, now) = (self.load[c], self.normal_load(hf, c, motion, still));
             self.load[c] = now;
             if now < 0.0 {
                 // the load fell linearly from `before` ≥ 0 to `now` < 0
@@ -154,22 +176,24 @@ impl Granular {
         out
     }
 
-    /// The bed's normal load (m/s²) on cell `c`'s rice under `motion`.
-    fn normal_load(&self, hf: &Heightfield, c: usize, motion: &FrameMotion) -> f64 {
-        let (grad, hess) = self.bed[c];
-        let u = self.flow.cell_velocity(c);
-        let root = (1.0 + grad.norm_squared()).sqrt();
-        let normal = Vector3::new(-grad.x, -grad.y, 1.0) / root;
+    /// The bed's normal load (m/s²) on cell `c`'s rice under `motion`
+    /// (`still`: no rice in the pan moves).
+    fn normal_load(&self, hf: &Heightfield, c: usize, motion: &FrameMotion, still: bool) -> f64 {
+        let bed = &self.bed[c];
         let m = hf.centres[c];
         let at = Vector3::new(m.x, m.y, hf.bed[c] + 0.5 * hf.heights[c]);
-        let force = motion.at(at, self.velocity_3d(c));
-        -force.dot(&normal) + (u.transpose() * hess * u)[(0, 0)] / root
+        if still {
+            return -motion.at_rest(at).dot(&bed.normal);
+        }
+        let u = self.flow.cell_velocity(c);
+        let force = motion.at(at, Vector3::new(u.x, u.y, bed.grad.dot(&u)));
+        -force.dot(&bed.normal) + (u.transpose() * bed.hess * u)[(0, 0)] / bed.root
     }
 
     /// Cell `c`'s rice's velocity along the bed (m/s, pan frame).
     pub fn velocity_3d(&self, c: usize) -> Vector3<f64> {
         let u = self.flow.cell_velocity(c);
-        Vector3::new(u.x, u.y, self.bed[c].0.dot(&u))
+        Vector3::new(u.x, u.y, self.bed[c].grad.dot(&u))
     }
 
     /// Rice of `volume` arriving in cell `c` (holding `before`) with

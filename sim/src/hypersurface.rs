@@ -65,7 +65,7 @@ impl Ellipsoid {
         if rx.1 < rx.0 as f64 || ry.1 < ry.0 as f64 || rz.1 < rz.0 as f64 {
             return Vec::new();
         }
-        let passes = |c: usize| (i16::from(field.labels[c]) - s_o).abs() <= 1;
+        let passes = |i: usize, j: usize, k: usize| (i16::from(field.label_ijk(i, j, k)) - s_o).abs() <= 1;
         let form = self.quadratic_form();
         let mut out = Vec::new();
         for k in rz.0..=rz.1 as usize {
@@ -75,7 +75,7 @@ impl Ellipsoid {
                     let c = field.index(i, j, k);
                     // the span's ends are tested exactly; between them every centre is inside
                     let inside = (i > from + 1 && i + 1 < to) || self.contains(field.centre(c));
-                    if inside && passes(c) {
+                    if inside && passes(i, j, k) {
                         out.push(c);
                     }
                 }
@@ -393,7 +393,7 @@ mod tests {
         let e = Ellipsoid::sphere(Vector3::new(0.15, 0.0, 0.02), 0.06);
         let cells = e.target_cells(&f, &pan);
         assert!(!cells.is_empty());
-        assert!(cells.iter().all(|&c| f.labels[c] <= 1), "only inside (0) and above-rim (1) cells");
+        assert!(cells.iter().all(|&c| f.label(c) <= 1), "only inside (0) and above-rim (1) cells");
     }
 
     #[test]

@@ -109,8 +109,7 @@ impl Simulator {
         }
         if let Some(f) = self.field() {
             let mut held = 0.0;
-            for c in 0..f.cell_count() {
-                let value = f.expected(c);
+            for (c, value) in f.stored_cells() {
                 if !value.is_finite() || value < 0.0 {
                     return Err(Violation::Expectation { cell: c, value });
                 }

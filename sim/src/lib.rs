@@ -48,6 +48,7 @@ mod scene;
 mod simulator;
 mod spreading;
 pub mod state;
+pub mod table;
 pub mod tracer;
 
 pub use counters::StageTimes;

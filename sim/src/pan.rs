@@ -267,7 +267,9 @@ pub struct PanPose {
     /// Velocity of the pan centre (m/s).
     pub velocity: Vector3<f64>,
     /// Acceleration of the pan centre, gravity excluded (m/s²), over the
-    /// step that ends at this pose: `velocity` changed by `acceleration·dt`.
+    /// step that ends at this pose: `velocity` changed by `acceleration·dt`
+    /// while the pan moves (the fusion's zero-velocity update sets both to
+    /// zero when the remote comes to rest).
     pub acceleration: Vector3<f64>,
     /// Angular velocity of the pan (world, rad/s), as the samples measured
     /// it; `None`: the simulator takes the rotation's change over its step

@@ -89,9 +89,11 @@ pub struct Params {
     /// start from an empty field (3.109). 1e-4: 0.12 cm³ of two servings,
     /// a few grains.
     pub dust_fraction: f64,
-    /// World height (m, relative to the pan's rest centre) below which an outer
-    /// particle has left play (fallen to the floor). −0.8 m: a stove top.
-    pub floor_z: f64,
+    /// World height (m, relative to the pan's rest centre) of the table or
+    /// stove top under the pan: an outer particle that comes down through it
+    /// lies on it ([`Table`](crate::table::Table)) and is spilled. Unset: the
+    /// model's own, [`Model::floor_z`].
+    pub floor_z: Option<f64>,
 
     // ---- the granular model (not in the thesis; see [`Model::Granular`]) ----
     /// Angle of repose φ (degrees): the free surface never stands steeper than
@@ -153,6 +155,19 @@ pub enum Model {
     Thesis,
 }
 
+impl Model {
+    /// The table's height when a scene does not set `floor_z` (m, world):
+    /// −0.1 m, the pan held a hand's breadth over it (where the viewer draws
+    /// it); the thesis's model keeps the −0.8 m its traces were made with
+    /// (rice falls past the turned-over pan's field before it lies).
+    pub fn floor_z(self) -> f64 {
+        match self {
+            Model::Granular => -0.1,
+            Model::Thesis => -0.8,
+        }
+    }
+}
+
 impl Default for Params {
     fn default() -> Self {
         Self {
@@ -180,7 +195,7 @@ impl Default for Params {
             deposit_height_ratio: 0.5,
             deposit_min_radius: 0.02,
             dust_fraction: 1e-4,
-            floor_z: -0.8,
+            floor_z: None,
             repose_deg: 30.0,
             bed_friction_deg: 30.0,
             grain: 0.003,
@@ -269,8 +284,8 @@ impl Params {
         if self.max_particles_per_region == 0 {
             return Err(ParamError { name: "max_particles_per_region", value: 0.0, range: ">= 1" });
         }
-        if !self.floor_z.is_finite() || self.floor_z >= 0.0 {
-            return Err(ParamError { name: "floor_z", value: self.floor_z, range: "< 0" });
+        if let Some(z) = self.floor_z.filter(|z| !z.is_finite() || *z >= 0.0) {
+            return Err(ParamError { name: "floor_z", value: z, range: "< 0" });
         }
         Ok(())
     }

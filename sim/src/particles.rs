@@ -70,31 +70,43 @@ impl Particles {
         self.list.iter().map(|p| p.volume).sum()
     }
 
-    /// Free fall over `dt` (exact for constant gravity); returns the volume
-    /// that fell below `floor_z` and left play.
-    pub fn step(&mut self, dt: f64, floor_z: f64) -> f64 {
+    /// Free fall over `dt` (exact for constant gravity); returns the
+    /// particles that came down through `floor_z` (the table) and left play,
+    /// each at the point where its step crossed it.
+    pub fn step(&mut self, dt: f64, floor_z: f64) -> Vec<Particle> {
         self.step_with(dt, floor_z, &mut |_, _| {})
     }
 
     /// [`Particles::step`], with `meet` called for each particle after its
     /// fall with its position before (to resolve a contact, see
     /// [`contact`](super::contact)).
-    pub fn step_with(&mut self, dt: f64, floor_z: f64, meet: &mut dyn FnMut(Vector3<f64>, &mut Particle)) -> f64 {
+    pub fn step_with(
+        &mut self,
+        dt: f64,
+        floor_z: f64,
+        meet: &mut dyn FnMut(Vector3<f64>, &mut Particle),
+    ) -> Vec<Particle> {
         let g = Vector3::new(0.0, 0.0, -GRAVITY);
-        let mut spilled = 0.0;
+        let mut fallen = Vec::new();
         self.list.retain_mut(|p| {
             let before = p.position;
             p.position += p.velocity * dt + g * (0.5 * dt * dt);
             p.velocity += g * dt;
             meet(before, p);
             if p.position.z < floor_z {
-                spilled += p.volume;
+                // where the step (taken as straight) crossed the table
+                let drop = before.z - p.position.z;
+                let s = if drop > 0.0 { ((before.z - floor_z) / drop).clamp(0.0, 1.0) } else { 1.0 };
+                let mut down = *p;
+                down.position = before + (p.position - before) * s;
+                down.position.z = floor_z;
+                fallen.push(down);
                 false
             } else {
                 true
             }
         });
-        spilled
+        fallen
     }
 }
 
@@ -129,7 +141,7 @@ mod tests {
         let mut ps = Particles::default();
         ps.list.push(Particle {
             position: Vector3::new(0.0, 0.0, -0.79),
-            velocity: Vector3::new(0.0, 0.0, -1.0),
+            velocity: Vector3::new(1.0, 0.0, -1.0),
             volume: 2e-6,
             radius: 0.01,
             id: 1,
@@ -141,8 +153,13 @@ mod tests {
             radius: 0.01,
             id: 2,
         });
-        let s = ps.step(0.05, -0.8);
-        assert_eq!(s, 2e-6);
+        let fallen = ps.step(0.05, -0.8);
+        assert_eq!(fallen.len(), 1);
+        assert_eq!(fallen[0].volume, 2e-6);
+        // it lies where it came through the table, not where its step ended
+        // (1 cm below, at 1.06 m/s down: a sixth of the 5 cm its step went on)
+        let at = fallen[0].position;
+        assert!((at.z + 0.8).abs() < 1e-15 && at.x > 0.006 && at.x < 0.01, "{at}");
         assert_eq!(ps.list.len(), 1);
         assert_eq!(ps.volume(), 1e-6);
     }

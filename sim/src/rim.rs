@@ -74,6 +74,8 @@ pub struct Spill {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rim {
     cells: Vec<RimCell>,
+    /// The indices in `cells` of those at the wall.
+    walls: Vec<usize>,
     height: f64,
 }
 
@@ -87,15 +89,16 @@ impl Rim {
                 let (rim, normal) = nearest_rim(&pan.polygon, hf.centres[c]);
                 RimCell { cell: c, rim, normal, at_wall: hf.wall[c] }
             })
-            .collect();
-        Self { cells, height: pan.height }
+            .collect::<Vec<RimCell>>();
+        let walls = (0..cells.len()).filter(|&k| cells[k].at_wall).collect();
+        Self { cells, walls, height: pan.height }
     }
 
     /// Takes what stands above the wall's height out of `hf` (its books
     /// included) and returns it per sector: a scene's rice beyond what the
     /// pan holds, before the first step.
     pub fn spill_above_wall(&self, hf: &mut Heightfield) -> Vec<Spill> {
-        self.take(hf, |_, _, f| (f - self.height).max(0.0))
+        self.take(hf, false, |_, _, f| (f - self.height).max(0.0))
     }
 
     /// Over `dt` (s) under the force `force` (pan frame): the rice above each
@@ -111,10 +114,8 @@ impl Rim {
         let up = -force / n;
         // the head is measured against the force, which drives the overflow
         let k = WEIR * n.sqrt() / hf.l;
-        self.take(hf, |rc, m, f| {
-            if !rc.at_wall {
-                return 0.0;
-            }
+        // only the wall's cells can let rice over
+        self.take(hf, true, |rc, m, f| {
             let e = f - self.low_rim_cap(rc, m, Some(up));
             if e <= 0.0 {
                 return 0.0;
@@ -125,12 +126,19 @@ impl Rim {
     }
 
     /// Takes `leaves(cell, centre, height)` (m of height) out of each cell
-    /// over the bottom and returns it per sector.
-    fn take(&self, hf: &mut Heightfield, leaves: impl Fn(&RimCell, Vector2<f64>, f64) -> f64) -> Vec<Spill> {
+    /// over the bottom (each at the wall, when `walls`) and returns it per sector.
+    fn take(
+        &self,
+        hf: &mut Heightfield,
+        walls: bool,
+        leaves: impl Fn(&RimCell, Vector2<f64>, f64) -> f64,
+    ) -> Vec<Spill> {
         let l2 = hf.l * hf.l;
         let mut sectors = [(0.0, Vector2::zeros(), Vector2::zeros()); SECTORS];
         let mut total = 0.0;
-        for rc in &self.cells {
+        let at_wall = walls.then_some(&self.walls);
+        let cells = (0..at_wall.map_or(self.cells.len(), Vec::len)).map(|k| at_wall.map_or(k, |w| w[k]));
+        for rc in cells.map(|k| &self.cells[k]) {
             let f = &mut hf.heights[rc.cell];
             let gone = leaves(rc, hf.centres[rc.cell], *f).min(*f);
             if gone > 0.0 {

@@ -129,6 +129,11 @@ pub enum SceneError {
 }
 
 impl Scene {
+    /// The table's height (m, world): `floor_z` if set, else the model's.
+    pub fn floor_z(&self) -> f64 {
+        self.params.floor_z.unwrap_or(self.model.floor_z())
+    }
+
     /// The pan this scene describes.
     pub fn build_pan(&self) -> Result<Pan, SceneError> {
         let spec = &self.pan;

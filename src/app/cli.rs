@@ -159,6 +159,9 @@ pub enum Command {
         /// The rigid-body peer's results (`cargo run --release -p chahan-peer --features rapier -- --out FILE`).
         #[arg(long)]
         peer: Option<PathBuf>,
+        /// Runs at a time (default: the logical cores); the figures are the same for any number, only the timings differ.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
+        threads: Option<u16>,
     },
     /// Render a recording offscreen to PNG frames (needs EGL, no display).
     #[cfg(feature = "viewer")]

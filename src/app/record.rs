@@ -189,7 +189,7 @@ pub fn record(path: &Path, opts: &RecordOptions, stop: &AtomicBool) -> Result<u6
         if stop.load(Ordering::Relaxed) || open.remote.now() - start >= seconds {
             break Ok(());
         }
-        let reconnect = Reconnect { timeout: Duration::from_secs_f64(opts.reconnect_timeout), stop };
+        let reconnect = Reconnect::new(Duration::from_secs_f64(opts.reconnect_timeout), stop);
         match crate::remote::link::poll(
             &mut open.remote,
             Duration::from_millis(20),

@@ -213,35 +213,6 @@ pub struct FlightFigures {
 }
 
 /// Median and the worst (by `worse`) of `v`, if any.
-fn median_and(v: &[f64], worse: fn(f64, f64) -> f64) -> Option<(f64, f64)> {
+pub(super) fn median_and(v: &[f64], worse: fn(f64, f64) -> f64) -> Option<(f64, f64)> {
     (!v.is_empty()).then(|| (crate::stats::median(v), v.iter().copied().reduce(worse).unwrap_or(f64::NAN)))
-}
-
-/// Replays recording `name` for its flight figures, at the steps `steps_hz`.
-pub fn flight_figures(name: &str, steps_hz: &[f64]) -> anyhow::Result<FlightFigures> {
-    let rec = super::harness::bundled(name)?;
-    let scene = |hz: f64| super::harness::grid_scene(21, 1.0 / hz);
-    let total = scene(240.0).rice_volume;
-    let mut log = TossLog::default();
-    super::harness::replay_observed(&rec, scene(240.0), &mut |sim| log.observe(sim))?;
-    let scored: Vec<&Toss> = log.scored(total, 0.25).collect();
-    let growth: Vec<f64> = scored.iter().filter_map(|t| t.spread_growth()).collect();
-    let offsets: Vec<f64> = scored.iter().filter_map(|t| t.landing_offset()).collect();
-    let mut particles_per_s = Vec::new();
-    for &hz in steps_hz {
-        let mut end = (0u64, 0.0);
-        super::harness::replay_observed(&rec, scene(hz), &mut |sim| {
-            end = (sim.conversions().upper_to_outer, sim.time());
-        })?;
-        particles_per_s.push((1.0 / hz, end.0 as f64 / end.1.max(1e-9)));
-    }
-    let ballistic = flight(name, &super::harness::replay(&rec, 21, 1.0 / 240.0)?);
-    Ok(FlightFigures {
-        recording: name.into(),
-        ballistic,
-        tosses: scored.len(),
-        spread_growth: median_and(&growth, f64::min),
-        landing_offset_m: median_and(&offsets, f64::max),
-        particles_per_s,
-    })
 }

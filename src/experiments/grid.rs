@@ -8,8 +8,9 @@ use std::fmt::Write as _;
 use anyhow::Result;
 use serde::Serialize;
 
-use super::harness::{heightfield_l1, replay_scene, rmse};
+use super::harness::{heightfield_l1, rmse};
 use super::plan::GridPlan;
+use super::runs::{RunKey, Runs};
 use crate::pipeline::Profile;
 use crate::sim::Scene;
 use crate::sim::params::Model;
@@ -80,51 +81,50 @@ pub struct GridTable {
     pub orders: Vec<GridOrder>,
 }
 
-/// Runs the plan for both models.
-pub fn grid_table(plan: &GridPlan, tick: &mut dyn FnMut()) -> Result<GridTable> {
+/// The runs of the grid table: every recording, model and grid at the default step.
+pub fn grid_keys(plan: &GridPlan) -> impl Iterator<Item = RunKey> + '_ {
+    let hz = (1.0 / Scene::default().dt).round() as u32;
+    plan.recordings.iter().flat_map(move |&recording| {
+        [Model::Granular, Model::Thesis].into_iter().flat_map(move |model| {
+            plan.grids.iter().chain(std::iter::once(&plan.reference)).map(move |&n| RunKey {
+                recording,
+                n,
+                hz,
+                model,
+                seed: 0,
+            })
+        })
+    })
+}
+
+/// The table for both models, from the runs of [`grid_keys`].
+pub fn grid_table(plan: &GridPlan, runs: &Runs) -> Result<GridTable> {
     let mut table = GridTable::default();
     let total = Scene::default().rice_volume;
-    for name in &plan.recordings {
-        let rec = super::harness::bundled(name)?;
-        let run = |n: usize, model: Model| {
-            replay_scene(
-                &rec,
-                Scene { heightfield_cells: n, field_layers: n + 2, texture_sliding: false, model, ..Scene::default() },
-            )
+    let mut errors = Vec::new();
+    for key in grid_keys(plan) {
+        let is_ref = key.n == plan.reference;
+        let r = runs.replay(key)?;
+        let reference = runs.replay(RunKey { n: plan.reference, ..key })?;
+        let point = GridPoint {
+            recording: key.recording.to_string(),
+            model: key.model,
+            n: key.n,
+            cell_m: r.grid.1,
+            com_rmse_m: rmse(&r.com, &reference.com),
+            heightfield_l1: heightfield_l1(r, reference, total),
+            end_com_z_m: r.com.last().map_or(0.0, |c| c.z),
+            spilled_m3: r.spilled,
+            cost: StepCost::of(&r.profile),
+            reference: is_ref,
         };
-        for model in [Model::Granular, Model::Thesis] {
-            let reference = run(plan.reference, model)?;
-            tick();
-            let mut errors = Vec::new();
-            for &n in plan.grids.iter().chain(std::iter::once(&plan.reference)) {
-                let is_ref = n == plan.reference;
-                let own;
-                let r = if is_ref {
-                    &reference
-                } else {
-                    own = run(n, model)?;
-                    tick();
-                    &own
-                };
-                let point = GridPoint {
-                    recording: name.to_string(),
-                    model,
-                    n,
-                    cell_m: r.grid.1,
-                    com_rmse_m: rmse(&r.com, &reference.com),
-                    heightfield_l1: heightfield_l1(r, &reference, total),
-                    end_com_z_m: r.com.last().map_or(0.0, |c| c.z),
-                    spilled_m3: r.spilled,
-                    cost: StepCost::of(&r.profile),
-                    reference: is_ref,
-                };
-                if !is_ref {
-                    errors.push((point.cell_m, point.com_rmse_m));
-                }
-                table.points.push(point);
-            }
-            table.orders.push(GridOrder { recording: name.to_string(), model, order: log_slope(&errors) });
+        if is_ref {
+            let order = log_slope(&std::mem::take(&mut errors));
+            table.orders.push(GridOrder { recording: key.recording.to_string(), model: key.model, order });
+        } else {
+            errors.push((point.cell_m, point.com_rmse_m));
         }
+        table.points.push(point);
     }
     Ok(table)
 }

@@ -7,6 +7,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::fusion::FusionParams;
 use crate::pipeline::{Pipeline, Profile, TraceRow};
 use crate::recording::{self, Recording};
+use crate::sim::params::Model;
 use crate::sim::{Scene, Simulator};
 
 /// One replay's measurements.
@@ -29,6 +30,10 @@ pub struct Replayed {
     pub rows: Vec<(f64, f64, Vector3<f64>)>,
     /// Per step: rice in the field or in flight.
     pub air: Vec<bool>,
+    /// Particles made from the field over the run.
+    pub made: u64,
+    /// The most the field's cells took on the heap over the run (bytes).
+    pub field_bytes: usize,
 }
 
 /// The bundled recording `name` (`recordings/NAME.jsonl`).
@@ -43,16 +48,29 @@ pub fn grid_scene(n: usize, dt: f64) -> Scene {
 }
 
 /// Replays `rec` in its own scene (the header's: the wok's pan for `wok`)
-/// with `n²` heightfield cells, `n + 2` field layers and `dt`, timed.
-pub fn replay(rec: &Recording, n: usize, dt: f64) -> Result<Replayed> {
+/// with `n²` heightfield cells, `n + 2` field layers, `dt` and `model`,
+/// timed; `observe` sees the simulator after every step.
+pub fn replay(
+    rec: &Recording,
+    n: usize,
+    dt: f64,
+    model: Model,
+    observe: Option<&mut dyn FnMut(&Simulator)>,
+) -> Result<Replayed> {
     let own = crate::replay::scene_for(rec, None, std::path::Path::new("the recording"))?.sim;
     let grid = grid_scene(n, dt);
-    let scene = Scene { heightfield_cells: n, field_layers: grid.field_layers, dt, texture_sliding: false, ..own };
-    replay_scene(rec, scene)
+    let scene =
+        Scene { heightfield_cells: n, field_layers: grid.field_layers, dt, texture_sliding: false, model, ..own };
+    replay_with(rec, scene, observe)
 }
 
 /// Replays `rec` in `scene` (the default fusion), timed, sampling the CoM at 120 Hz.
 pub fn replay_scene(rec: &Recording, scene: Scene) -> Result<Replayed> {
+    replay_with(rec, scene, None)
+}
+
+/// [`replay_scene`], `observe` seeing the simulator after every step.
+fn replay_with(rec: &Recording, scene: Scene, mut observe: Option<&mut dyn FnMut(&Simulator)>) -> Result<Replayed> {
     let (total, dt) = (scene.rice_volume, scene.dt);
     let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
     pipeline.set_profiling();
@@ -73,9 +91,18 @@ pub fn replay_scene(rec: &Recording, scene: Scene) -> Result<Replayed> {
         }
     };
     for s in &samples {
+        while pipeline.step_before(s.t, &mut on_step) {
+            if let Some(o) = observe.as_mut() {
+                o(pipeline.sim());
+            }
+        }
         pipeline.push(s, &mut on_step);
     }
+    let before = pipeline.sim().steps();
     pipeline.finish(&mut on_step);
+    if let Some(o) = observe.as_mut().filter(|_| pipeline.sim().steps() > before) {
+        o(pipeline.sim());
+    }
     let profile = pipeline.take_profile().unwrap_or_default();
     let sim = pipeline.sim();
     Ok(Replayed {
@@ -84,6 +111,8 @@ pub fn replay_scene(rec: &Recording, scene: Scene) -> Result<Replayed> {
         spilled: sim.totals().spilled,
         sim_seconds: sim.time(),
         air: profile.air.clone(),
+        made: sim.conversions().upper_to_outer,
+        field_bytes: sim.field().map_or(0, |f| f.peak_heap_bytes()),
         profile,
         com,
         drift,
@@ -129,18 +158,5 @@ pub fn rmse(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
 /// Replays `rec` in `scene` (the default fusion), calling `observe` with
 /// the simulator after every step.
 pub fn replay_observed(rec: &Recording, scene: Scene, observe: &mut dyn FnMut(&Simulator)) -> Result<()> {
-    let mut pipeline = Pipeline::new(Simulator::new(scene, rec.header.seed)?, FusionParams::default(), None);
-    let (samples, _) = recording::decode_samples(rec);
-    for s in &samples {
-        while pipeline.step_before(s.t, &mut |_| {}) {
-            observe(pipeline.sim());
-        }
-        pipeline.push(s, &mut |_| {});
-    }
-    let before = pipeline.sim().steps();
-    pipeline.finish(&mut |_| {});
-    if pipeline.sim().steps() > before {
-        observe(pipeline.sim());
-    }
-    Ok(())
+    replay_with(rec, scene, Some(observe)).map(|_| ())
 }

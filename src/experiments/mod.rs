@@ -4,7 +4,7 @@
 //! against the grid and the step ([`work_precision`], [`grid`]), tosses
 //! followed from launch to landing ([`flight`]), table 4.2 ([`upper_cost`]),
 //! the fusion scored against truth ([`fusion`]), the chef's toss in a wok
-//! ([`wok`]), and the plan of it all
+//! ([`wok`]), every run of them once ([`runs`]), and the plan of it all
 //! ([`plan`], [`report`]).
 
 pub mod flight;
@@ -14,6 +14,7 @@ pub mod harness;
 pub mod peer;
 pub mod plan;
 pub mod report;
+pub mod runs;
 pub mod upper_cost;
 pub mod wok;
 pub mod work_precision;
@@ -27,10 +28,10 @@ pub use grid::StepCost;
 pub use harness::{Replayed, bundled, grid_scene, replay_observed, replay_scene};
 pub use peer::{PeerRun, read_peer};
 pub use plan::{GRIDS, GridPlan, Machine, Plan, STEPS_HZ, THESIS_FPS, root};
-pub use report::{Report, run};
+pub use report::{Report, Section, needs, run, spill_against_step, toss_table};
+pub use runs::{Job, RunKey, Runs};
 pub use upper_cost::{UpperCost, bench_toss, upper_cost};
 pub use wok::{
-    Mixing, SpillAgainstStep, TossFigures, WokToss, mixing_table, run_mixing, run_toss, spill_against_step, toss_table,
-    wok_scene,
+    Mixing, SpillAgainstStep, TossFigures, WokToss, mixing_settings, mixing_table, run_mixing, run_toss, wok_scene,
 };
 pub use work_precision::{DtSlope, GridRun, StageMedians, dt_slopes, grid_runs};

@@ -67,12 +67,6 @@ impl Plan {
             }
         }
     }
-
-    /// Work units, for the progress bar.
-    pub fn units(&self) -> u64 {
-        (self.recordings.len() * (self.settings.len() + 1) + self.filters.len() + 6 + self.flight.0.len()) as u64
-            + self.grid.units()
-    }
 }
 
 /// The repository's root (where `recordings/` and `tests/data/` are).
@@ -130,10 +124,5 @@ impl GridPlan {
                 reference: 161,
             }
         }
-    }
-
-    /// Work units, for the progress bar.
-    pub fn units(&self) -> u64 {
-        (self.recordings.len() * 2 * (self.grids.len() + 1)) as u64
     }
 }

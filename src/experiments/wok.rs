@@ -112,9 +112,17 @@ pub struct SpillAgainstStep {
     pub motion: String,
     /// Cells across.
     pub n: usize,
-    /// (step in Hz, share of the rice spilled by the end).
+    /// (step in Hz, share of the rice spilled by the end): the median over
+    /// [`SPILL_SEEDS`] seeds.
     pub spilled: Vec<(f64, f64)>,
+    /// Per step, the least and the most spilled over those seeds.
+    pub range: Vec<(f64, f64)>,
 }
+
+/// Seeds each recording's spill is measured with against the step: whether
+/// a throw's last grains clear the rim can turn on the emission's draws, so
+/// one seed can land on either side (chef at 1/1920 s: 69 or 80–82 %).
+pub const SPILL_SEEDS: u64 = 3;
 
 impl SpillAgainstStep {
     /// Whether the share at 1/240 s is within max(1 point, 5 %) of the one at
@@ -124,32 +132,6 @@ impl SpillAgainstStep {
         let (coarse, fine) = (at(240.0)?, self.spilled.iter().map(|s| s.1).next_back()?);
         Some((coarse - fine).abs() <= 0.01f64.max(0.05 * fine))
     }
-}
-
-/// The wok toss's figures at each `(n, Hz)`.
-pub fn toss_table(settings: &[(usize, f64)]) -> anyhow::Result<Vec<TossFigures>> {
-    settings.iter().map(|&(n, hz)| run_toss(wok_scene(n, 1.0 / hz), &WokToss::default(), 1)).collect()
-}
-
-/// What spills against the step: the bundled `recordings` replayed at 21²
-/// (their own scenes), and the wok toss at 41².
-pub fn spill_against_step(recordings: &[&str], steps_hz: &[f64]) -> anyhow::Result<Vec<SpillAgainstStep>> {
-    let mut out = Vec::new();
-    for name in recordings {
-        let rec = super::harness::bundled(name)?;
-        let mut spilled = Vec::new();
-        for &hz in steps_hz {
-            let r = super::harness::replay(&rec, 21, 1.0 / hz)?;
-            spilled.push((hz, r.spilled / crate::sim::Scene::default().rice_volume));
-        }
-        out.push(SpillAgainstStep { motion: name.to_string(), n: 21, spilled });
-    }
-    let mut spilled = Vec::new();
-    for &hz in steps_hz {
-        spilled.push((hz, run_toss(wok_scene(41, 1.0 / hz), &WokToss::default(), 1)?.spilled));
-    }
-    out.push(SpillAgainstStep { motion: "wok toss".into(), n: 41, spilled });
-    Ok(out)
 }
 
 /// How a toss mixes a tracer: the rice on the hand's half of the wok
@@ -216,13 +198,16 @@ pub fn run_mixing(scene: Scene, toss: &WokToss, seed: u64) -> anyhow::Result<Mix
 /// each toss throws rather than how the rice turns over in flight.
 pub fn mixing_table(n: usize, dt: f64, seed: u64) -> anyhow::Result<Vec<Mixing>> {
     let mut out = Vec::new();
-    for hz in [2.5, 2.7, 3.0] {
-        for lag in [0.5, 1.0, 1.5] {
-            let toss = WokToss { hz, lag, ..WokToss::default() };
-            out.push(run_mixing(wok_scene(n, dt), &toss, seed)?);
-        }
+    for (hz, lag) in mixing_settings() {
+        let toss = WokToss { hz, lag, ..WokToss::default() };
+        out.push(run_mixing(wok_scene(n, dt), &toss, seed)?);
     }
     Ok(out)
+}
+
+/// The mixing table's tosses: (tosses a second, lag in rad), row by row.
+pub fn mixing_settings() -> impl Iterator<Item = (f64, f64)> {
+    [2.5, 2.7, 3.0].into_iter().flat_map(|hz| [0.5, 1.0, 1.5].into_iter().map(move |lag| (hz, lag)))
 }
 
 #[cfg(test)]
@@ -231,7 +216,9 @@ mod tests {
 
     #[test]
     fn the_spill_is_converged_within_a_point_or_five_percent_of_the_finest_step() {
-        let at = |spilled: Vec<(f64, f64)>| SpillAgainstStep { motion: "m".into(), n: 21, spilled }.converged();
+        let at = |spilled: Vec<(f64, f64)>| {
+            SpillAgainstStep { motion: "m".into(), n: 21, range: Vec::new(), spilled }.converged()
+        };
         assert_eq!(at(vec![(240.0, 0.015), (1920.0, 0.02)]), Some(true));
         assert_eq!(at(vec![(240.0, 0.744), (480.0, 0.246), (1920.0, 0.085)]), Some(false));
         assert_eq!(at(vec![(240.0, 0.50), (1920.0, 0.52)]), Some(true));

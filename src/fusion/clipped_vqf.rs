@@ -120,6 +120,10 @@ struct VqfInput {
     gyro: Option<Vector3<f64>>,
     accel: Option<Vector3<f64>>,
     weight: f64,
+    /// The gated filter: recovering from a saturated gyro (the short `τ_acc`).
+    recover: bool,
+    /// The gated filter: the accelerometer low-pass restarts here, with this prior.
+    restart: Option<f64>,
 }
 
 impl VqfCore {
@@ -129,7 +133,8 @@ impl VqfCore {
         let weighted = integrator != Integrator::FirstOrder;
         let defaults = vqf_rs::Params { rest_bias_est_enabled: p.vqf_rest_bias, ..vqf_rs::Params::default() };
         let params = if known {
-            vqf_rs::Params { tau_acc: p.vqf_tau_acc, ..defaults }
+            let sigma = if weighted { p.known_bias_sigma_motion.to_degrees() } else { defaults.bias_sigma_motion };
+            vqf_rs::Params { tau_acc: p.vqf_tau_acc, bias_sigma_motion: sigma, ..defaults }
         } else {
             let wide = p.vqf_unknown_bias.to_degrees();
             vqf_rs::Params { tau_acc: p.vqf_unknown_tau_acc, bias_sigma_init: wide, bias_clip: wide, ..defaults }
@@ -184,6 +189,21 @@ impl VqfCore {
         (level.sqrt() / 100.0).to_radians()
     }
 
+    /// Restarts the accelerometer low-pass: VQF then averages its next
+    /// `τ_acc` s in its inertial frame and aligns the estimate with their
+    /// mean from the first (its own start-up), instead of continuing from
+    /// what it held before the gyro alone turned the estimate.
+    ///
+    /// What it held counts as `prior` readings of that mean, so a single
+    /// reading cannot swing the estimate.
+    fn restart_lowpass(&mut self, prior: f64) {
+        let state = self.filter.state_mut();
+        let held = state.last_acc_lp;
+        // VQF's start-up: row 0's first entry NaN, row 1's the count, each row's second the sum
+        state.acc_lp_state = [0, 1, 2].map(|i| [f64::NAN, prior * held[i]]);
+        state.acc_lp_state[1][0] = prior;
+    }
+
     /// Once the motion bias estimate is certain enough, the long `τ_acc`.
     fn check_convergence(&mut self, p: &FusionParams) {
         if !self.converged && self.level_sigma() < p.bias_known_sigma {
@@ -207,7 +227,11 @@ impl VqfCore {
         }
     }
 
-    fn feed(&mut self, input: &VqfInput, bias: Vector3<f64>) {
+    fn feed(&mut self, input: &VqfInput, bias: Vector3<f64>, p: &FusionParams) {
+        self.recover(input.recover, p);
+        if let Some(prior) = input.restart {
+            self.restart_lowpass(prior);
+        }
         match input.gyro {
             Some(w) => {
                 let w = self.integrator.rate(w - bias, input.dt);
@@ -233,7 +257,7 @@ impl VqfCore {
         integrator.reset();
         *self = VqfCore::new(history[0].dt.max(dt), p, true, integrator);
         for h in &history {
-            self.feed(h, bias);
+            self.feed(h, bias, p);
         }
     }
 }
@@ -251,6 +275,12 @@ pub struct VqfFilter {
     gate: Option<GravityWeight>,
     /// The gated filter recovers from a saturated gyro until then (s).
     recover_until: f64,
+    /// The gated filter: since when the accelerometer has weighed nothing (s).
+    blind_since: Option<f64>,
+    /// The gated filter: the accelerometer low-pass restarts once calm, with this prior.
+    restart: Option<f64>,
+    /// The gated filter: since when the remote has been calm (s).
+    calm_since: Option<f64>,
 }
 
 impl std::fmt::Debug for VqfFilter {
@@ -270,6 +300,9 @@ impl VqfFilter {
             frozen_until: f64::NEG_INFINITY,
             gate: None,
             recover_until: f64::NEG_INFINITY,
+            blind_since: None,
+            restart: None,
+            calm_since: None,
         }
     }
 
@@ -328,32 +361,62 @@ impl TiltFilter for VqfFilter {
             None => UnitQuaternion::identity(),
         };
         let (accel, weight) = self.accel(input, rate, turn);
-        let step = VqfInput { dt, gyro: Some(gyro).filter(|_| dt > 0.0 && dt <= self.params.max_gap), accel, weight };
+        let mut step = VqfInput {
+            dt,
+            gyro: Some(gyro).filter(|_| dt > 0.0 && dt <= self.params.max_gap),
+            accel,
+            weight,
+            recover: false,
+            restart: None,
+        };
         let integrator = self.integrator();
         let core = match self.core.as_mut() {
             Some(core) => core,
             None if dt > 0.0 => self.core.insert(VqfCore::new(dt, &self.params, input.bias_known, integrator)),
             None => return,
         };
-        if !input.bias_known {
-            core.remember(step);
-        } else if !core.history.is_empty() {
-            core.replay(dt, input.bias, &self.params);
-        }
         if self.gate.is_some() {
             // a rate beyond what every unit's fast range holds may have
             // been clipped: the gyro lost some of the turn
             if gyro.iter().any(|w| w.abs() >= self.params.gyro_saturation) {
                 self.recover_until = input.t + self.params.saturation_recovery;
+                // the turn lost is put right at once: no prior
+                if self.params.saturation_restart {
+                    self.restart = Some(0.0);
+                }
+            }
+            // the accelerometer ignored (clipping) while the gyro alone, with
+            // the bias uncertain, may have turned the estimate `blind_drift` off
+            if weight > 0.0 {
+                let blind = self.blind_since.take().map_or(0.0, |since| input.t - since);
+                if blind > 0.0 && blind * core.level_sigma() >= self.params.blind_drift {
+                    self.restart =
+                        Some(self.restart.map_or(self.params.restart_prior, |p| p.min(self.params.restart_prior)));
+                }
+            } else if input.accel.is_some() {
+                self.blind_since.get_or_insert(input.t);
             }
             // the short time constant only while the remote turns slowly and
             // the accelerometer reads about 1 g: a fast turn's, a toss's or
             // a shake's is far from gravity
             let calm = rate.norm() < self.params.saturation_calm
                 && input.accel.is_some_and(|a| (a.norm() - 1.0).abs() < self.params.rest_accel * 3.0);
-            core.recover(input.t < self.recover_until && calm, &self.params);
+            step.recover = input.t < self.recover_until && calm;
+            let usable = calm && weight > 0.0;
+            if !usable {
+                self.calm_since = None;
+            }
+            let calm_for = if usable { input.t - *self.calm_since.get_or_insert(input.t) } else { -1.0 };
+            if self.restart.is_some() && calm_for >= self.params.restart_settle - 1e-9 {
+                step.restart = self.restart.take();
+            }
         }
-        core.feed(&step, input.bias);
+        if !input.bias_known {
+            core.remember(step);
+        } else if !core.history.is_empty() {
+            core.replay(dt, input.bias, &self.params);
+        }
+        core.feed(&step, input.bias, &self.params);
         core.check_convergence(&self.params);
         let q = core.filter.quat_6d();
         let q = nalgebra::Quaternion::new(q.0, q.1, q.2, q.3);

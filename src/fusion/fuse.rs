@@ -249,6 +249,35 @@ mod tests {
         assert!((f.bias() - Vector3::from(bias)).norm() < 1e-5, "{:?}", f.bias());
     }
 
+    /// A 0.4 s roll about the remote's y at 1800 °/s that its gyro reads
+    /// clipped at 1650 °/s (60° lost), then held still: the tilt error 0.6 s
+    /// after the roll, with the low-pass restarted after the saturation and without.
+    fn error_after_a_saturated_roll(restart: bool) -> f64 {
+        let params = FusionParams { saturation_restart: restart, ..FusionParams::default() };
+        let mut f = Fusion::new(params, Some([0.0; 3]));
+        let (rate, read) = (1800f64.to_radians(), 1650f64.to_radians());
+        let mut angle = 0.0f64;
+        let mut out = None;
+        for k in 0..150 {
+            let t = k as f64 * 0.01;
+            let spinning = (0.5..0.9).contains(&t);
+            if spinning {
+                angle += rate * 0.01;
+            }
+            let gyro = [0.0, if spinning { read } else { 0.0 }, 0.0];
+            // the world's up in the remote's frame, turned about y by `angle`
+            out = f.update(&sample(t, [-angle.sin(), 0.0, angle.cos()], Some(gyro)));
+        }
+        let up = out.unwrap().up;
+        up.angle(&Vector3::new(-angle.sin(), 0.0, angle.cos())).to_degrees()
+    }
+
+    #[test]
+    fn a_turn_the_saturated_gyro_lost_is_put_right_once_the_remote_is_calm() {
+        let (with, without) = (error_after_a_saturated_roll(true), error_after_a_saturated_roll(false));
+        assert!(with < 1.0 && without > 10.0, "restarted {with:.2}°, not {without:.2}°");
+    }
+
     #[test]
     fn input_that_is_not_finite_is_rejected_and_the_last_state_held() {
         let mut f = Fusion::new(FusionParams::default(), None);

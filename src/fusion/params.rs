@@ -130,7 +130,9 @@ pub struct FusionParams {
     /// the mean of a tremor of a few °/s at 6–10 Hz over it is within
     /// about 0.1 °/s of zero.
     pub hand_rest_time: f64,
-    /// The shortest (s). 0.1 s.
+    /// The shortest (s), and how long the hand must be still before a
+    /// stretch starts. 0.2 s (over 0.1 s the accelerometer's trend is
+    /// noise of about 3 °/s per axis).
     pub hand_guess_time: f64,
     /// How far a guess may be off (rad/s): the VQF-based filters' motion
     /// bias estimate starts from it with this uncertainty. 1 °/s.
@@ -163,6 +165,32 @@ pub struct FusionParams {
     /// [`Filter::GatedVqf`]: the recovery's `τ_acc` holds only while the
     /// remote turns slower than this (rad/s). 160 °/s.
     pub saturation_calm: f64,
+    /// [`Filter::GatedVqf`]: after the gyro saturated, VQF's accelerometer
+    /// low-pass restarts once the remote has been calm (as for
+    /// `saturation_calm`) for `restart_settle` (its own start-up: the mean
+    /// of its next `τ_acc` s from the first, in its inertial frame), so
+    /// the turn the gyro lost is put right at once. On by default.
+    pub saturation_restart: bool,
+    /// [`Filter::GatedVqf`]: … and after the accelerometer weighed nothing
+    /// (clipping) for so long that the gyro alone may have drifted this far
+    /// (rad): the time blind × the bias estimate's uncertainty across the
+    /// vertical. 1°: a second blind with a hand's guess (1 °/s), half a
+    /// minute with a bias learnt at rest.
+    pub blind_drift: f64,
+    /// [`Filter::GatedVqf`]: at a restart after clipping, what the low-pass
+    /// held counts as this many readings of the mean it starts (readings
+    /// at VQF's accelerometer rate, [`FusionParams::vqf_acc_period`]), so a
+    /// single reading cannot swing the estimate (after a saturated gyro:
+    /// none, the turn lost is put right at once). 12.
+    pub restart_prior: f64,
+    /// [`Filter::GatedVqf`]: how long the remote must be calm before the
+    /// restart (s): a spin's braking reads about 1 g in a wrong direction. 0.1 s.
+    pub restart_settle: f64,
+    /// [`Filter::GatedVqf`] with a bias known: how far (rad/s) VQF's motion
+    /// bias estimation takes the inclination correction's rate to be off
+    /// the bias (its `bias_sigma_motion`). 0.2 °/s (VQF's own 0.1 °/s: a
+    /// wok toss's rectified motion then reads as a bias).
+    pub known_bias_sigma_motion: f64,
     /// Time constant of the bias refinement at later rests (s). 2 s.
     pub bias_time_constant: f64,
     /// Gyro gaps longer than this (s) are not integrated across. 0.25 s.
@@ -189,18 +217,19 @@ pub struct FusionParams {
     pub still_accel: f64,
     /// [`TranslationModel::Zupt`]: … and its rotation rate under this (rad/s). 15 °/s.
     pub still_rate: f64,
-    /// [`TranslationModel::Zupt`]: … for this long (s). 0.05 s.
+    /// [`TranslationModel::Zupt`]: … for this long (s). 0.03 s: the fourth
+    /// calm sample at 100 Hz.
     pub still_time: f64,
-    /// [`TranslationModel::Zupt`]: once still, the pan comes to rest at the
-    /// corrected position with a critically damped spring of this time
-    /// constant (s), the accelerometer's offset is learnt with it. 0.015 s.
-    pub still_settle: f64,
-    /// [`TranslationModel::Zupt`]: the velocity error found at a stillness
-    /// is taken to have grown over at most this much motion (s). 3 s.
-    pub still_horizon: f64,
-    /// [`TranslationModel::Zupt`]: while still, the pan returns to its rest
-    /// position with this time constant (s). 0.3 s.
+    /// [`TranslationModel::Zupt`]: once still, the pan returns to its rest
+    /// position by a critically damped third-order system of this time
+    /// constant (s). 0.015 s: home within 0.1 s of the hand's stop, after
+    /// the 30 ms the detector takes.
     pub home_time: f64,
+    /// [`TranslationModel::Zupt`]: the return home is slowed so that its
+    /// peak speed stays under this (m/s). 2 m/s, a quick hand's: the
+    /// corrections up to 11 cm take `home_time`, one of 40 cm (a clipped
+    /// shake's error) about 0.3 s.
+    pub home_speed: f64,
     /// Without a MotionPlus: time constant of the accelerometer low-pass that
     /// is then the tilt (s). 0.1 s: the pan follows the hand, a shake's
     /// jitter is smoothed.
@@ -261,7 +290,7 @@ impl Default for FusionParams {
             hand_rest_gyro: 6f64.to_radians(),
             hand_rest_accel: 0.06,
             hand_rest_time: 1.0,
-            hand_guess_time: 0.1,
+            hand_guess_time: 0.2,
             hand_guess_sigma: 1f64.to_radians(),
             gravity_rate: 1500f64.to_radians(),
             gravity_norm: 100.0,
@@ -271,6 +300,11 @@ impl Default for FusionParams {
             saturation_recovery: 2.0,
             saturation_tau_acc: 1.0,
             saturation_calm: 160f64.to_radians(),
+            saturation_restart: true,
+            blind_drift: 2f64.to_radians(),
+            restart_prior: 12.0,
+            restart_settle: 0.1,
+            known_bias_sigma_motion: 0.2f64.to_radians(),
             bias_time_constant: 2.0,
             max_gap: 0.25,
             translation_time_constant: 0.4,
@@ -280,10 +314,9 @@ impl Default for FusionParams {
             moving_time_constant: 0.4,
             still_accel: 0.05,
             still_rate: 15f64.to_radians(),
-            still_time: 0.05,
-            still_settle: 0.015,
-            still_horizon: 0.5,
-            home_time: 0.3,
+            still_time: 0.03,
+            home_time: 0.015,
+            home_speed: 2.0,
             accel_only_time_constant: 0.1,
             vqf_tau_acc: 4.5,
             vqf_unknown_tau_acc: 1.0,
@@ -297,6 +330,24 @@ impl Default for FusionParams {
 }
 
 impl FusionParams {
+    /// The first of the translation's times and rates that is not a
+    /// positive finite number (they are divided by): its key, value and
+    /// the rule.
+    pub fn out_of_range(&self) -> Option<(&'static str, f64, &'static str)> {
+        let positive = [
+            ("fusion.translation_time_constant", self.translation_time_constant),
+            ("fusion.free_time_constant", self.free_time_constant),
+            ("fusion.free_motion", self.free_motion),
+            ("fusion.moving_time_constant", self.moving_time_constant),
+            ("fusion.home_time", self.home_time),
+            ("fusion.home_speed", self.home_speed),
+        ];
+        let at_least_zero = [("fusion.still_time", self.still_time)];
+        let bad_positive = positive.into_iter().find(|(_, v)| !(v.is_finite() && *v > 0.0));
+        let bad_zero = at_least_zero.into_iter().find(|(_, v)| !(v.is_finite() && *v >= 0.0));
+        bad_positive.map(|(k, v)| (k, v, "> 0")).or(bad_zero.map(|(k, v)| (k, v, ">= 0")))
+    }
+
     /// The defaults of `filter`: `clipped_vqf` those it had as the default
     /// (its translation the spring, half-second rests, no hand rests), the
     /// others the default's.

@@ -196,8 +196,11 @@ pub struct BiasLearner {
     known: bool,
     still: bool,
     window: Window,
-    /// The last [`FusionParams::hand_rest_time`] s, while no bias is known.
+    /// While no bias is known: the current stretch of the hand held still
+    /// (its last [`FusionParams::hand_rest_time`] s at most).
     hand: Window,
+    /// … and the last [`FusionParams::hand_guess_time`] s, the stretch's gate.
+    gate: Window,
     /// Until a bias is known: the span (s) of the stillness the guess in
     /// `bias` came from (0: none).
     guessed_from: f64,
@@ -212,6 +215,7 @@ impl BiasLearner {
             still: false,
             window: Window::default(),
             hand: Window::default(),
+            gate: Window::default(),
             guessed_from: 0.0,
         }
     }
@@ -248,6 +252,7 @@ impl BiasLearner {
         if dt > p.max_gap {
             self.window.clear();
             self.hand.clear();
+            self.gate.clear();
         }
         self.window.push(t, gyro, accel, p.rest_time);
         let mean = self.window.still_mean(p.rest_time, (p.rest_gyro, p.rest_accel, Some(p.rest_turn)));
@@ -255,8 +260,7 @@ impl BiasLearner {
         let mean = match mean {
             Some(m) => m,
             None if !self.known && p.hand_rest_gyro > 0.0 => {
-                self.hand.push(t, gyro, accel, p.hand_rest_time);
-                return if self.guess(p) { BiasEvent::Guessed } else { BiasEvent::None };
+                return if self.guess(t, gyro, accel, p) { BiasEvent::Guessed } else { BiasEvent::None };
             }
             None => return BiasEvent::None,
         };
@@ -273,15 +277,32 @@ impl BiasLearner {
 impl BiasLearner {
     /// Until a bias is known, the gyro's mean over the longest stillness of
     /// the hand seen so far (at least [`FusionParams::hand_guess_time`], at
-    /// most [`FusionParams::hand_rest_time`]) is the best guess. It stays a
-    /// guess: a hand that seems still may be turning slowly, so the filter
-    /// keeps estimating the bias in motion as when none is known, from the
-    /// guess instead of from nothing.
-    fn guess(&mut self, p: &FusionParams) -> bool {
+    /// most [`FusionParams::hand_rest_time`]) is the best guess. A stretch
+    /// starts where the last `hand_guess_time` s (the gate) are still and
+    /// ends where they are not, so a moment of stillness right after motion
+    /// counts. It stays a guess: a hand that seems still may be turning
+    /// slowly, so the filter keeps estimating the bias in motion as when
+    /// none is known, from the guess instead of from nothing.
+    fn guess(&mut self, t: f64, gyro: Vector3<f64>, accel: Vector3<f64>, p: &FusionParams) -> bool {
+        let limits = (p.hand_rest_gyro, p.hand_rest_accel, Some(p.rest_turn));
+        self.gate.push(t, gyro, accel, p.hand_guess_time);
+        if self.gate.still_mean(p.hand_guess_time, limits).is_none() {
+            self.hand.clear();
+            return false;
+        }
+        self.hand.push(t, gyro, accel, p.hand_rest_time);
+        // a new stretch (or one the longer view finds turning) starts with the gate's samples
+        if self.hand.span() < p.hand_guess_time - 1e-9 || self.hand.still_mean(0.0, limits).is_none() {
+            self.hand.clear();
+            for s in &self.gate.samples {
+                self.hand.push(s.t + self.gate.epoch, s.gyro, s.accel, p.hand_rest_time);
+            }
+        }
         let span = self.hand.span();
+        // a steady turn about the vertical is no bias: a guess is at most
+        // the offset a unit may have
         if span >= self.guessed_from
-            && let Some(m) =
-                self.hand.still_mean(p.hand_guess_time, (p.hand_rest_gyro, p.hand_rest_accel, Some(p.rest_turn)))
+            && let Some(m) = self.hand.still_mean(0.0, limits).filter(|m| m.norm() <= p.vqf_unknown_bias)
         {
             self.bias = m;
             self.guessed_from = span;
@@ -371,6 +392,32 @@ mod tests {
             l.update(t, 0.01, Some(Vector3::z()), Some(tremor(t)), &legacy);
         }
         assert!(!l.known() && l.bias() == Vector3::zeros(), "clipped_vqf guesses nothing from a hand");
+    }
+
+    #[test]
+    fn a_moment_of_stillness_right_after_motion_gives_a_guess() {
+        // two seconds of a hand tilting the remote about (tens of °/s), then
+        // 0.4 s held still with its tremor: the guess comes from the 0.4 s
+        let bias = Vector3::new(4f64.to_radians(), -3f64.to_radians(), 2f64.to_radians());
+        let p = FusionParams::default();
+        let mut l = BiasLearner::new(None);
+        let tremor = |t: f64| {
+            let w = |hz: f64, phase: f64| 3f64.to_radians() * (std::f64::consts::TAU * hz * t + phase).sin();
+            Vector3::new(w(8.3, 0.0), w(9.7, 1.0), w(6.1, 2.0))
+        };
+        for k in 0..240 {
+            let t = k as f64 * 0.01;
+            let (rate, accel) = if t < 2.0 {
+                let angle = 0.3 * (1.5 * t).sin();
+                (Vector3::new(0.45 * (1.5 * t).cos(), 0.0, 0.0), Vector3::new(0.0, angle.sin(), angle.cos()))
+            } else {
+                (tremor(t), Vector3::z())
+            };
+            l.update(t, 0.01, Some(accel), Some(bias + rate), &p);
+        }
+        assert!(!l.known());
+        // (the tremor's mean over 0.4 s is some tenths of a °/s; no guess: 5.4 °/s off)
+        assert!((l.bias() - bias).norm() < 0.6f64.to_radians(), "the guess: {:?}", l.bias());
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! Translation: the world-frame linear acceleration `u = q·a_body·g − g`
-//! measured by the accelerometer, and the pan's motion made from it: one
-//! kinematic state (position, velocity, acceleration) in which the
-//! acceleration is exactly the velocity's change over each step and the
-//! velocity the position's.
+//! measured by the accelerometer, and the pan's motion made from it
+//! (position, velocity, acceleration): the acceleration is exactly the
+//! velocity's change over each step while the hand moves, and the velocity
+//! the position's but for the return home after a stillness (below).
 //!
 //! Integrating `u` twice drifts without bound (a bias of 0.01 g is 5 m
 //! after 10 s). Two models keep it bounded ([`TranslationModel`]):
@@ -14,20 +14,25 @@
 //! in 0.35 s shows as 8 cm, and the pan then sinks below rest.
 //!
 //! **Zero-velocity updates** (the default; the foot-mounted inertial
-//! navigation technique): while the hand moves, `u` less its slowly
-//! learnt offset `ū` is integrated freely (a spring of
-//! [`FusionParams::moving_time_constant`], seconds, only bounds the drift
-//! of continuous motion). Where the remote is still (the fusion's detector:
-//! `|a|` within [`FusionParams::still_accel`] of 1 g and the rate under
-//! [`FusionParams::still_rate`] for [`FusionParams::still_time`]), its true
-//! velocity is zero: what the state holds then is the error the motion
-//! built up, taken to have grown evenly since the last stillness, so the
-//! position it ended at is off by half of it times that time. The pan is
-//! brought to that corrected position and to rest by a stiff spring
-//! ([`FusionParams::still_settle`]), `ū` becomes what the accelerometer
-//! reads at rest, and the corrected position returns to the rest position
-//! over [`FusionParams::home_time`] (where the hand holds the pan still is
-//! its rest).
+//! navigation technique): while the hand moves, `u` is integrated freely
+//! (a spring of [`FusionParams::moving_time_constant`] only bounds the
+//! drift of continuous motion). Where the remote is still (the fusion's
+//! detector: `|a|` within [`FusionParams::still_accel`] of 1 g and the rate
+//! under [`FusionParams::still_rate`] for [`FusionParams::still_time`]), its
+//! true velocity and acceleration are zero and it is where the hand holds
+//! the pan at rest: the velocity and acceleration read zero from then on,
+//! the position the motion reached is handed over to a critically damped
+//! third-order return home from rest (its velocity was its error)
+//! ([`FusionParams::home_time`], slower where the way is so long that it
+//! would go faster than [`FusionParams::home_speed`]: an error of tens of
+//! centimetres, after a clipped shake, slides home instead of the pan
+//! leaping under the rice), so the pan does not jump, and the
+//! integration starts afresh from rest (the next motion inherits no
+//! velocity error). The return is a correction of the estimate, not a
+//! motion of the hand: it is not in the velocity and acceleration the
+//! simulator gets (a 2 cm correction within 50 ms would push the rice at
+//! some 16 m/s²; with it the tossing band's acceleration error on the
+//! scripted tosses was 0.4–1.0 m/s², without it 0.06–0.10).
 //!
 //! Each step holds the acceleration `A` constant and moves
 //! `v ← v + A·dt`, `p ← p + v·dt + ½A·dt²` (exact for that `A`, as the
@@ -39,7 +44,6 @@
 use nalgebra::{Rotation3, Vector3};
 
 use super::params::{FusionParams, TranslationModel};
-use super::rotation::alpha;
 use crate::sim::pan::GRAVITY;
 
 /// The world-frame linear acceleration the accelerometer `accel` (g, remote
@@ -104,8 +108,59 @@ impl StillDetector {
     }
 }
 
+/// A position and velocity (world, SI).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct State {
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+}
+
+impl State {
+    /// A step pulled by a critically damped spring of `tau` toward `rest`;
+    /// the step's acceleration. With `k = 1/τ` the step's `A` solves
+    /// `A = u − 2k·v' − k²·(p' − rest)` at its end (`v' = v + A dt`,
+    /// `p' = p + v dt + ½A dt²`).
+    fn spring(&mut self, dt: f64, u: Vector3<f64>, rest: Vector3<f64>, tau: f64) -> Vector3<f64> {
+        let k = 1.0 / tau;
+        let pull = self.velocity * (2.0 * k) + (self.position + self.velocity * dt - rest) * (k * k);
+        let a = (u - pull) / (1.0 + 2.0 * k * dt + 0.5 * (k * dt).powi(2));
+        self.position += self.velocity * dt + a * (0.5 * dt * dt);
+        self.velocity += a * dt;
+        a
+    }
+}
+
+/// The return home after a stillness: a displacement, velocity and
+/// acceleration brought to zero by a critically damped third-order system
+/// of time constant `τ` (`c⃛ = −c/τ³ − 3ċ/τ² − 3c̈/τ`), so the acceleration
+/// stays continuous.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Homing {
+    state: State,
+    acceleration: Vector3<f64>,
+    /// This return's time constant (s).
+    tau: f64,
+}
+
+impl Homing {
+    /// One step of `dt`: the jerk is taken at the step's end (stable at any
+    /// step), the acceleration then held over the step.
+    fn step(&mut self, dt: f64, tau: f64) {
+        let (k, s) = (1.0 / tau, &mut self.state);
+        let a = self.acceleration;
+        let drive = (s.position + s.velocity * dt + a * (0.5 * dt * dt)) * k.powi(3)
+            + (s.velocity + a * dt) * (3.0 * k * k)
+            + a * (3.0 * k);
+        let kd = k * dt;
+        let jerk = -drive / (1.0 + 3.0 * kd + 3.0 * kd * kd + 0.5 * kd.powi(3));
+        self.acceleration += jerk * dt;
+        s.position += s.velocity * dt + self.acceleration * (0.5 * dt * dt);
+        s.velocity += self.acceleration * dt;
+    }
+}
+
 /// The pan's displacement from rest, its velocity and acceleration (world,
-/// SI): one kinematic state (see the module's account).
+/// SI; see the module's account).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Translation {
     /// Velocity (m/s).
@@ -113,51 +168,54 @@ pub struct Translation {
     /// Displacement from rest (m).
     pub position: Vector3<f64>,
     /// The acceleration over the last step (m/s²): the measured one less the
-    /// pull back to rest, so `Δvelocity = acceleration·dt` exactly.
+    /// pull back to rest, so `Δvelocity = acceleration·dt` exactly while
+    /// the hand moves; zero while it is still.
     pub acceleration: Vector3<f64>,
-    /// Zero-velocity updates: the offset learnt in what the accelerometer
-    /// reads (m/s², world).
-    offset: Vector3<f64>,
-    /// … the time moved since the last stillness (s).
+    /// Zero-velocity updates: the time moved since the last stillness (s).
     moving: f64,
-    /// … while still, where the pan is brought (m).
-    target: Option<Vector3<f64>>,
+    /// … the motion integrated since the last stillness.
+    motion: State,
+    /// … the position the motions reached at their stillnesses, on its way home.
+    homing: Homing,
 }
 
 impl Translation {
     /// The current position is the rest position from now on (and the pan
     /// at rest there).
     pub fn reset(&mut self) {
-        self.velocity = Vector3::zeros();
-        self.position = Vector3::zeros();
-        self.target = self.target.map(|_| Vector3::zeros());
+        *self = Self::default();
     }
 
     /// One step of `dt` with the sample's measurement held over it.
     pub fn advance(&mut self, dt: f64, m: Measured, p: &FusionParams) {
         match p.translation {
-            TranslationModel::Spring => self.spring(dt, m.acceleration, Vector3::zeros(), p.translation_time_constant),
+            TranslationModel::Spring => {
+                let mut s = State { position: self.position, velocity: self.velocity };
+                self.acceleration = s.spring(dt, m.acceleration, Vector3::zeros(), p.translation_time_constant);
+                (self.position, self.velocity) = (s.position, s.velocity);
+            }
             TranslationModel::Zupt => self.zupt(dt, m, p),
         }
-    }
-
-    /// A step pulled by a critically damped spring of `tau` toward `rest`.
-    /// With `k = 1/τ` the step's `A` solves `A = u − 2k·v' − k²·(p' − rest)`
-    /// at its end (`v' = v + A dt`, `p' = p + v dt + ½A dt²`).
-    fn spring(&mut self, dt: f64, u: Vector3<f64>, rest: Vector3<f64>, tau: f64) {
-        let k = 1.0 / tau;
-        let pull = self.velocity * (2.0 * k) + (self.position + self.velocity * dt - rest) * (k * k);
-        let a = (u - pull) / (1.0 + 2.0 * k * dt + 0.5 * (k * dt).powi(2));
-        self.position += self.velocity * dt + a * (0.5 * dt * dt);
-        self.velocity += a * dt;
-        self.acceleration = a;
     }
 
     /// A step of the zero-velocity-update model (see the module's account).
     fn zupt(&mut self, dt: f64, m: Measured, p: &FusionParams) {
         let u = m.acceleration;
-        if !m.still {
-            self.target = None;
+        let a = if m.still {
+            if self.moving > 0.0 || self.motion != State::default() {
+                // the motion's velocity and acceleration were its error: the
+                // position it reached goes home from rest (joining a return
+                // still under way)
+                let h = &mut self.homing;
+                h.state.position += self.motion.position;
+                // from rest, the way home's peak speed is 2/e² |c|/τ: no
+                // faster than `home_speed`
+                let slowest = 2.0 * (-2.0f64).exp() * h.state.position.norm() / p.home_speed;
+                h.tau = p.home_time.max(slowest);
+                (self.motion, self.moving) = (State::default(), 0.0);
+            }
+            Vector3::zeros()
+        } else {
             self.moving += dt;
             if m.turning {
                 // a fast turn's tilt errors read as large accelerations
@@ -167,16 +225,13 @@ impl Translation {
             // held to its rest by the continuous motion's spring
             let x = ((self.moving - p.free_motion) / p.free_motion).clamp(0.0, 1.0);
             let tau = p.free_time_constant + (p.moving_time_constant - p.free_time_constant) * x;
-            return self.spring(dt, u, Vector3::zeros(), tau);
-        }
-        let moved = std::mem::take(&mut self.moving).min(p.still_horizon);
-        // the velocity held is the error, grown evenly over the motion
-        let position = self.position;
-        let target = self.target.get_or_insert_with(|| position - self.velocity * (moved / 2.0));
-        *target *= 1.0 - alpha(dt, p.home_time);
-        let target = *target;
-        self.offset += (u - self.offset) * alpha(dt, p.still_settle);
-        self.spring(dt, u - self.offset, target, p.still_settle);
+            self.motion.spring(dt, u, Vector3::zeros(), tau)
+        };
+        self.homing.step(dt, self.homing.tau.max(p.home_time));
+        // the return home corrects the position only (see the module's account)
+        self.position = self.motion.position + self.homing.state.position;
+        self.velocity = self.motion.velocity;
+        self.acceleration = a;
     }
 }
 
@@ -211,6 +266,72 @@ mod tests {
             let dp = tr.position - before.position - before.velocity * dt - tr.acceleration * (0.5 * dt * dt);
             assert!(dv.norm() < 1e-9 && dp.norm() < 1e-12, "step {k}: {dv:?} {dp:?}");
         }
+    }
+
+    /// A motion the hand did not make (0.3 s of 1 m/s² read, a tilt's
+    /// error) and then stillness, stepped at `dt`: the pan's states.
+    fn a_false_push_then_stillness(dt: f64) -> Vec<(Translation, bool)> {
+        let p = FusionParams::default();
+        let mut tr = Translation::default();
+        let mut out = Vec::new();
+        for k in 0..(0.6 / dt).round() as usize {
+            let still = k as f64 * dt >= 0.3 - 1e-9;
+            let acceleration = if still { Vector3::zeros() } else { Vector3::new(1.0, 0.0, 0.0) };
+            tr.advance(dt, Measured { acceleration, still, turning: false }, &p);
+            out.push((tr.clone(), still));
+        }
+        out
+    }
+
+    #[test]
+    fn once_still_the_pan_returns_home_without_a_jump() {
+        for dt in [0.01, 0.001] {
+            let run = a_false_push_then_stillness(dt);
+            let onset = run.iter().position(|r| r.1).unwrap();
+            let at = |s: f64| &run[onset + (s / dt).round() as usize].0;
+            let off = run[onset - 1].0.position.norm();
+            assert!(off > 0.04, "{off}");
+            // 0.1 s after the stillness began, velocity error and all: within 5 %
+            assert!(at(0.1).position.norm() < 0.05 * off, "dt {dt}: {off} {:?}", at(0.1));
+            assert!(at(0.25).position.norm() < 1e-4, "dt {dt}");
+            // still: the velocity and acceleration the rice feels are zero
+            for (t, still) in &run {
+                assert!(!still || (t.velocity.norm() == 0.0 && t.acceleration.norm() == 0.0), "dt {dt}: {t:?}");
+            }
+            // moving: one kinematic state
+            for w in run[..onset].windows(2) {
+                let (a, b) = (&w[0].0, &w[1].0);
+                let dv = (b.velocity - a.velocity) / dt - b.acceleration;
+                let dp = b.position - a.position - a.velocity * dt - b.acceleration * (0.5 * dt * dt);
+                assert!(dv.norm() < 1e-9 && dp.norm() < 1e-12, "dt {dt}: {dv:?} {dp:?}");
+            }
+            if dt < 0.005 {
+                // no jump: at 1 ms steps the way home is a small part of
+                // the offset per step
+                let most = run[onset - 1..].windows(2).map(|w| (w[1].0.position - w[0].0.position).norm());
+                let most = most.fold(0.0, f64::max);
+                assert!(most < 0.1 * off, "{most} of {off}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_next_motion_inherits_no_velocity() {
+        let p = FusionParams::default();
+        let mut tr = Translation::default();
+        let dt = 0.01;
+        let push = Measured { acceleration: Vector3::new(0.0, 0.0, 2.0), ..Measured::default() };
+        for _ in 0..30 {
+            tr.advance(dt, push, &p);
+        }
+        // two samples of stillness (a flicker), then motion that reads nothing
+        for _ in 0..2 {
+            tr.advance(dt, Measured { still: true, ..Measured::default() }, &p);
+        }
+        for _ in 0..40 {
+            tr.advance(dt, Measured::default(), &p);
+        }
+        assert!(tr.position.norm() < 1e-3 && tr.velocity.norm() < 1e-3, "{tr:?}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use super::trace::TraceRow;
 use crate::fusion::{FusedPose, Fusion, FusionParams, Translation};
 use crate::scene::SceneFile;
 use crate::sim::pan::PanPose;
-use crate::sim::{ConversionCounts, SceneError, Simulator, StageTimes, Totals};
+use crate::sim::{ConversionCounts, Scene, SceneError, Simulator, StageTimes, Totals};
 
 /// Wall times measured around each step and fusion update, when profiling
 /// (outside the simulation: nothing in it reads them).
@@ -87,8 +87,8 @@ pub struct Pipeline {
     last_t: Option<f64>,
     pose: Option<FusedPose>,
     /// The pan's translation integrated step by step from the latest
-    /// sample's measured acceleration (held until the next sample): one
-    /// kinematic state at the simulator's own steps.
+    /// sample's measured acceleration (held until the next sample), at the
+    /// simulator's own steps.
     motion: Translation,
     summary: Summary,
     profile: Option<Profile>,
@@ -96,6 +96,9 @@ pub struct Pipeline {
     home: bool,
     /// Simulated seconds and steps of the simulators refilled away, and how many.
     refilled: (f64, u64, u64),
+    /// The clock's time and step count when `dt` last changed; `None`: the
+    /// clock is steps × `dt`.
+    epoch: Option<(f64, u64)>,
 }
 
 impl Pipeline {
@@ -112,19 +115,40 @@ impl Pipeline {
             profile: None,
             home: false,
             refilled: (0.0, 0, 0),
+            epoch: None,
         }
     }
 
     /// A fresh simulator of the same scene in this one's place (the rice
     /// refilled); the steps' clock goes on where it was.
     pub fn refill(&mut self) -> Result<(), SceneError> {
+        self.rebuild(self.sim.scene().clone())
+    }
+
+    /// A fresh simulator of `scene` in this one's place, the fusion kept; the
+    /// steps' clock goes on where it was (at the new `dt` from now on).
+    pub fn rebuild(&mut self, scene: Scene) -> Result<(), SceneError> {
         let (t, steps) = (self.sim.time(), self.sim.steps());
         let seed = self.refilled.2 + 1;
-        let mut sim = Simulator::new(self.sim.scene().clone(), seed)?;
+        let changed_dt = scene.dt != self.sim.scene().dt;
+        let mut sim = Simulator::new(scene, seed)?;
         sim.set_profiling(self.profile.is_some());
+        if changed_dt {
+            self.epoch = Some((self.clock_at(self.steps()), self.steps()));
+        }
         self.sim = sim;
         self.refilled = (self.refilled.0 + t, self.refilled.1 + steps, seed);
         Ok(())
+    }
+
+    /// Simulated time (s), counting the simulators refilled away.
+    pub fn time(&self) -> f64 {
+        self.refilled.0 + self.sim.time()
+    }
+
+    /// The latest fused pitch and roll (rad), once a sample has been fused.
+    pub fn tilt(&self) -> Option<(f64, f64)> {
+        self.pose.map(|p| (p.pitch(), p.roll()))
     }
 
     /// A pipeline over a fresh simulator of `scene`'s simulated part, with its fusion.
@@ -196,7 +220,7 @@ impl Pipeline {
     /// and then pushing the sample gives exactly the steps `push` alone gives.
     pub fn step_before(&mut self, sample_t: f64, on_step: &mut dyn FnMut(&TraceRow)) -> bool {
         let (Some(t0), Some(pose)) = (self.t0, self.pose) else { return false };
-        let next = (self.steps() + 1) as f64 * self.sim.scene().dt;
+        let next = self.clock_at(self.steps() + 1);
         if next >= sample_t - t0 {
             return false;
         }
@@ -222,12 +246,20 @@ impl Pipeline {
         self.refilled.1 + self.sim.steps()
     }
 
+    /// The clock's time after `steps` steps in all.
+    fn clock_at(&self, steps: u64) -> f64 {
+        let dt = self.sim.scene().dt;
+        match self.epoch {
+            None => steps as f64 * dt,
+            Some((t, n)) => t + steps.saturating_sub(n) as f64 * dt,
+        }
+    }
+
     /// Steps with time `< t` (or `≤ t` when `inclusive`).
     fn run_until(&mut self, t: f64, inclusive: bool, on_step: &mut dyn FnMut(&TraceRow)) {
         let Some(pose) = self.pose else { return };
-        let dt = self.sim.scene().dt;
         loop {
-            let next = (self.steps() + 1) as f64 * dt;
+            let next = self.clock_at(self.steps() + 1);
             if next > t || (!inclusive && next == t) {
                 break;
             }
@@ -281,7 +313,6 @@ impl Pipeline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::Scene;
 
     fn sample(t: f64) -> Sample {
         Sample::from_values(t, [0.0, 0.0, 1.0], Some([0.0; 3]))
@@ -315,6 +346,33 @@ mod tests {
         let s = p.finish(&mut |_| steps += 1);
         assert_eq!((s.steps, p.sim().steps()), (100, 51), "no step run twice, none lost");
         assert!((s.duration_s - 1.0).abs() < 1e-9 && s.dropouts == 0, "{s:?}");
+    }
+
+    #[test]
+    fn a_rebuild_at_another_step_keeps_the_clock_at_the_new_rate() {
+        let sim = Simulator::new(Scene { dt: 0.01, ..Scene::default() }, 1).unwrap();
+        let mut p = Pipeline::new(sim, FusionParams::default(), None);
+        let mut times = Vec::new();
+        for k in 0..=100 {
+            p.push(&sample(f64::from(k) * 0.01), &mut |r| times.push(r.t));
+        }
+        let wok = Scene {
+            dt: 0.005,
+            pan: crate::sim::PanSpec { shape: crate::sim::PanShape::Wok, ..Default::default() },
+            ..Scene::default()
+        };
+        p.rebuild(wok).unwrap();
+        assert_eq!((p.sim().steps(), p.sim().scene().pan.shape), (0, crate::sim::PanShape::Wok));
+        let before = times.len();
+        for k in 101..=200 {
+            p.push(&sample(f64::from(k) * 0.01), &mut |r| times.push(r.t));
+        }
+        let s = p.finish(&mut |r| times.push(r.t));
+        // steps at 0.01 … 0.99 s, then every 5 ms from there to 2 s
+        assert_eq!(before, 99);
+        assert_eq!(times.len() - before, 202, "at 200 steps a second from the change, no stall, no burst");
+        assert!(times.windows(2).all(|w| w[1] > w[0]), "the time goes on");
+        assert!((s.duration_s - 2.0).abs() < 1e-9 && (p.time() - 2.0).abs() < 1e-9, "{s:?}");
     }
 
     #[test]

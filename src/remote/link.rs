@@ -1,6 +1,6 @@
 //! What the input loops of `play`, `record` and `calibrate` do with the
 //! driver's events beyond samples: every warning reaches the user (through
-//! the `warn` callback: stderr in headless runs, the overlay in the viewer),
+//! the `warn` callback: stderr in headless runs, the panel in the viewer),
 //! and a remote that drops out is waited for (`--reconnect-timeout`) and set
 //! up again instead of ending the run.
 
@@ -33,6 +33,15 @@ pub struct Reconnect<'a> {
     pub timeout: Duration,
     /// Set: stop waiting.
     pub stop: &'a AtomicBool,
+    /// Told `true` when the wait starts, `false` when it ends.
+    pub away: &'a dyn Fn(bool),
+}
+
+impl<'a> Reconnect<'a> {
+    /// Waits up to `timeout`, `stop` ending the wait; nobody told of it.
+    pub fn new(timeout: Duration, stop: &'a AtomicBool) -> Self {
+        Self { timeout, stop, away: &|_| {} }
+    }
 }
 
 /// Polls once, passing warnings to `warn` and waiting for a remote that
@@ -64,6 +73,14 @@ fn wait_for_return<T: Transport>(
 ) -> Polled {
     let limit = reconnect.timeout.as_secs_f64();
     warn(&format!("the Wii Remote dropped out; waiting up to {limit} s for it to come back (press a button on it)"));
+    (reconnect.away)(true);
+    let polled = wait(remote, reconnect, warn);
+    (reconnect.away)(false);
+    polled
+}
+
+fn wait<T: Transport>(remote: &mut Wiimote<T>, reconnect: Reconnect<'_>, warn: &mut dyn FnMut(&str)) -> Polled {
+    let limit = reconnect.timeout.as_secs_f64();
     let lost = remote.now();
     loop {
         let left = limit - (remote.now() - lost);
@@ -113,7 +130,7 @@ mod tests {
     fn run(remote: &mut Wiimote<Emulator>, until: f64, reconnect: f64) -> (Vec<Polled>, Vec<String>) {
         let (mut got, mut warnings) = (Vec::new(), Vec::new());
         let stop = AtomicBool::new(false);
-        let reconnect = Reconnect { timeout: Duration::from_secs_f64(reconnect), stop: &stop };
+        let reconnect = Reconnect::new(Duration::from_secs_f64(reconnect), &stop);
         while remote.now() < until {
             let p = poll(remote, Duration::from_millis(20), reconnect, &mut |m| warnings.push(m.to_string()));
             let lost = matches!(p, Polled::Lost(_));
@@ -146,7 +163,7 @@ mod tests {
     fn the_stop_flag_ends_the_wait() {
         let mut r = remote(Faults { disconnect_at: Some(1.0), reconnect_at: Some(20.0), ..Faults::default() });
         let stop = AtomicBool::new(true);
-        let reconnect = Reconnect { timeout: Duration::from_secs(30), stop: &stop };
+        let reconnect = Reconnect::new(Duration::from_secs(30), &stop);
         let mut last = Polled::Nothing;
         while !matches!(last, Polled::Lost(_)) {
             last = poll(&mut r, Duration::from_millis(20), reconnect, &mut |_| {});

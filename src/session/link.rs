@@ -2,6 +2,7 @@
 //! [`Mailbox`] (latest wins, so a slow viewer never slows the simulation)
 //! and the viewer's [`Control`]s over a channel. Nothing here draws.
 
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
@@ -10,11 +11,11 @@ use crossbeam_channel::{Receiver, RecvTimeoutError};
 
 use crate::pipeline::Pipeline;
 use crate::sim::probability_field::ProbabilityField;
-use crate::sim::{Model, PanShape, Scene, Snapshot, Totals};
+use crate::sim::{Model, PanShape, PanSpec, Scene, SceneError, Snapshot, Totals};
 use crate::stats::RollingMedian;
 
 /// What the viewer asks of the simulation thread.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Control {
     /// Pause or resume (replay).
     TogglePause,
@@ -30,6 +31,11 @@ pub enum Control {
     ResetRest,
     /// A fresh simulator, the pan full again (live play; a replay restarts).
     Refill,
+    /// A fresh simulator of this set-up: in live play at once, the steps'
+    /// clock going on; a replay restarts from its start with it.
+    Rebuild(Setup),
+    /// Live play: record into this file from now on, or stop (`None`).
+    Record(Option<PathBuf>),
     /// End.
     Quit,
 }
@@ -59,6 +65,26 @@ impl Setup {
             repose_deg: scene.params.repose_deg,
             dt: scene.dt,
         }
+    }
+
+    /// `base` with this set-up: its pan kept if of this shape (else that
+    /// shape's defaults), the field `grid + 2` layers high on a new grid,
+    /// the bed's friction at most the angle of repose; validated.
+    pub fn apply(&self, base: &Scene) -> Result<Scene, SceneError> {
+        let mut scene = base.clone();
+        if scene.pan.shape != self.pan {
+            scene.pan = PanSpec { shape: self.pan, sides: base.pan.sides, ..PanSpec::default() };
+        }
+        if scene.heightfield_cells != self.grid {
+            scene.heightfield_cells = self.grid;
+            scene.field_layers = self.grid + 2;
+        }
+        scene.model = self.model;
+        scene.params.repose_deg = self.repose_deg;
+        scene.params.bed_friction_deg = base.params.bed_friction_deg.min(self.repose_deg);
+        scene.dt = self.dt;
+        scene.validate()?;
+        Ok(scene)
     }
 }
 
@@ -98,6 +124,20 @@ pub struct Status {
     /// Live play: whether the fusion knows the gyro bias yet (`None` where
     /// it is not reported).
     pub bias_known: Option<bool>,
+    /// Live play: the remote's model ("Wii Remote Plus").
+    pub remote_model: Option<String>,
+    /// Live play: its product, and whether it is emulated ("RVL-CNT-01-TR, emulated").
+    pub remote_detail: Option<String>,
+    /// Live play: whether the remote is connected (false while it is waited for).
+    pub connected: Option<bool>,
+    /// Live play: the recording being written.
+    pub recording: Option<String>,
+    /// The latest change of scene, said to the user.
+    pub note: Option<String>,
+    /// Live play: what became of the latest recording.
+    pub recording_note: Option<String>,
+    /// The fused pitch and roll (rad), once known.
+    pub tilt: Option<(f64, f64)>,
 }
 
 /// What the player is told about the gyro bias (the "put it down"
@@ -184,7 +224,8 @@ impl<'a> Publisher<'a> {
         }
         self.last = Some(Instant::now());
         let sim = pipeline.sim();
-        status.t = sim.time();
+        status.t = pipeline.time();
+        status.tilt = pipeline.tilt();
         status.totals = sim.totals();
         status.step_median_s = self.steps.median();
         status.step_budget_s = sim.scene().dt;
@@ -226,4 +267,31 @@ pub struct ViewerLink {
     pub mailbox: std::sync::Arc<Mailbox>,
     /// Where controls come from.
     pub controls: Receiver<Control>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_set_up_applied_keeps_what_it_can_of_the_scene_and_is_validated() {
+        let mut base = Scene::default();
+        base.pan.polygon = Some(vec![[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]);
+        let setup = Setup { pan: PanShape::Wok, grid: 41, model: Model::Thesis, repose_deg: 20.0, dt: 1.0 / 300.0 };
+        let wok = setup.apply(&base).unwrap();
+        assert_eq!(
+            (wok.pan.shape, wok.pan.polygon.clone()),
+            (PanShape::Wok, None),
+            "a flat pan's polygon is not a wok's"
+        );
+        assert_eq!((wok.heightfield_cells, wok.field_layers), (41, 43));
+        assert_eq!((wok.params.repose_deg, wok.params.bed_friction_deg), (20.0, 20.0));
+        assert_eq!(Setup::of(&wok), setup);
+        let flat = Setup { pan: PanShape::Flat, ..setup }.apply(&base).unwrap();
+        assert!(flat.pan.polygon.is_some(), "the pan of the scene's own shape is kept");
+        let steep = Setup { repose_deg: 45.0, ..setup }.apply(&base).unwrap();
+        assert_eq!(steep.params.bed_friction_deg, base.params.bed_friction_deg);
+        let e = Setup { grid: 0, ..setup }.apply(&base).unwrap_err();
+        assert!(matches!(e, SceneError::Range { key: "heightfield_cells", .. }), "{e}");
+    }
 }

@@ -7,9 +7,11 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::Receiver;
 
-use super::link::{Control, Mailbox, Next, Publisher, Status, next_control};
+use super::link::{Control, Mailbox, Next, Publisher, Setup, Status, next_control};
 use crate::pipeline::{Pipeline, TraceRow, TraceWriter};
 use crate::replay::{Prepared, ReplayError, ReplaySummary};
+use crate::scene::SceneFile;
+use crate::sim::SceneError;
 
 /// A replay's clock: simulation seconds against wall seconds at a speed,
 /// stopped while paused.
@@ -51,6 +53,10 @@ pub const SPEED_RANGE: (f64, f64) = (1.0 / 64.0, 64.0);
 /// A replay in the viewer.
 struct ReplayRun<'a> {
     prepared: &'a Prepared,
+    /// The scene it runs with: the recording's, or the one the panel chose.
+    scene: SceneFile,
+    /// The latest scene change, said to the user.
+    note: Option<String>,
     pipeline: Pipeline,
     next: usize,
     clock: Clock,
@@ -59,6 +65,42 @@ struct ReplayRun<'a> {
 }
 
 impl ReplayRun<'_> {
+    /// A fresh pipeline of `scene` at the recording's start, its steps timed.
+    fn pipeline(&self) -> Result<Pipeline, SceneError> {
+        let mut pipeline = Pipeline::for_scene(&self.scene, self.prepared.seed, self.prepared.bias)?;
+        pipeline.set_profiling();
+        Ok(pipeline)
+    }
+
+    /// From the start again, the rice refilled.
+    fn restart(&mut self) -> Result<(), SceneError> {
+        self.pipeline = self.pipeline()?;
+        self.next = 0;
+        self.clock.rebase(0.0);
+        Ok(())
+    }
+
+    /// Restarts with `setup`: a replay is only the play it recorded in its
+    /// own scene, so another scene starts it again from its first report.
+    /// The trace, if still open, ends with the first scene.
+    fn rebuild(&mut self, setup: &Setup) -> Result<(), ReplayError> {
+        let scene = match setup.apply(&self.prepared.scene.sim) {
+            Ok(s) => s,
+            Err(e) => {
+                self.note = Some(format!("that scene cannot be built ({e})"));
+                return Ok(());
+            }
+        };
+        self.scene.sim = scene;
+        self.restart()?;
+        if let Some(t) = self.trace.take() {
+            t.finish()?;
+        }
+        self.note =
+            Some("new scene: the replay restarted from 0 s (a replay is the play only in its own scene)".into());
+        Ok(())
+    }
+
     fn first_t(&self) -> f64 {
         self.prepared.samples.first().map_or(0.0, |s| s.t)
     }
@@ -100,6 +142,7 @@ impl ReplayRun<'_> {
             ended: self.finished().then(|| "end of the recording (R: restart)".to_string()),
             motion_plus: if self.prepared.samples.iter().any(|s| s.gyro.is_some()) { "recorded" } else { "absent" }
                 .into(),
+            note: self.note.clone(),
             ..Status::default()
         }
     }
@@ -127,6 +170,8 @@ pub fn run_replay(
 ) -> Result<ReplaySummary, ReplayError> {
     let mut run = ReplayRun {
         prepared,
+        scene: prepared.scene.clone(),
+        note: None,
         pipeline: prepared.pipeline()?,
         next: 0,
         clock: Clock::new(speed.clamp(SPEED_RANGE.0, SPEED_RANGE.1)),
@@ -202,13 +247,11 @@ fn apply(run: &mut ReplayRun<'_>, control: Control, publisher: &mut Publisher<'_
             run.clock.speed = x.clamp(SPEED_RANGE.0, SPEED_RANGE.1);
             run.clock.rebase(now);
         }
-        Control::Restart | Control::Refill => {
-            run.pipeline = run.prepared.pipeline()?;
-            run.next = 0;
-            run.clock.rebase(0.0);
-        }
+        Control::Restart | Control::Refill => run.restart()?,
+        Control::Rebuild(setup) => run.rebuild(&setup)?,
         Control::ResetRest => run.pipeline.fusion_mut().reset_position(),
-        Control::Quit => {}
+        // recording is live play's
+        Control::Record(_) | Control::Quit => {}
     }
     Ok(())
 }

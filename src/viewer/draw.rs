@@ -23,6 +23,11 @@ use super::texture::{TILE, rice_tile};
 use crate::sim::Snapshot;
 use crate::sim::particles::GRAIN_VOLUME;
 use crate::sim::probability_field::ProbabilityField;
+use crate::sim::table::PATCH;
+
+/// Half the table top's side (m): rice landing beyond it is on the floor,
+/// out of view.
+const TABLE_HALF: f32 = 0.6;
 
 const RICE: Srgba = Srgba { r: 240, g: 226, b: 190, a: 255 };
 
@@ -92,9 +97,8 @@ fn rice_texture() -> CpuTexture {
 impl Drawing {
     /// Materials, texture and static meshes on `context`.
     pub fn new(context: &Context) -> Self {
-        let mut table =
+        let table =
             Gm::new(Mesh::new(context, &CpuMesh::square()), material(context, Srgba::new(120, 90, 70, 255), 0.0, 0.8));
-        table.set_transformation(Mat4::from_translation(vec3(0.0, 0.0, -0.1)) * Mat4::from_scale(0.6));
         let textured_rice = PhysicalMaterial::new_opaque(
             context,
             &CpuMaterial { albedo_texture: Some(rice_texture()), roughness: 0.9, metallic: 0.0, ..Default::default() },
@@ -146,6 +150,9 @@ impl Drawing {
         for p in &mut self.pan {
             p.object.set_transformation(pose * p.local);
         }
+        self.table.set_transformation(
+            Mat4::from_translation(vec3(0.0, 0.0, s.table.0 as f32)) * Mat4::from_scale(TABLE_HALF),
+        );
         self.surface = rice_surface(s).map(|mesh| {
             let textured = s.texture_offsets.is_some();
             let m = if textured { self.textured_rice.clone() } else { self.rice.clone() };
@@ -351,6 +358,22 @@ fn rice_surface(s: &Snapshot) -> Option<CpuMesh> {
         let dy = (at(i, (j + 1).min(n - 1)) - at(i, j.saturating_sub(1))) / (2.0 * l);
         vec3(-dx as f32, -dy as f32, 1.0)
     };
+    // the rice's edge: a corner holding none is drawn halfway toward the
+    // middle of its neighbours that do (the same place in every quad it is
+    // a corner of), so the edge runs along the rice, without steps or teeth,
+    // on the bottom there (a wok's rising side: not above it)
+    let bed = |c: usize| s.bed.get(c).copied().unwrap_or(0.0);
+    let edge = |c: usize| {
+        let (i, j) = ((c % n) as isize, (c / n) as isize);
+        let around = (-1..=1).flat_map(|dj| (-1..=1).map(move |di| (i + di, j + dj)));
+        let inside = |&(i, j): &(isize, isize)| i >= 0 && j >= 0 && i < n as isize && j < n as isize;
+        let filled: Vec<usize> =
+            around.filter(inside).map(|(i, j)| j as usize * n + i as usize).filter(|&k| depth[k] > THIN).collect();
+        let count = filled.len().max(1) as f64;
+        let middle = filled.iter().map(|&k| xy(k)).sum::<Vector2<f64>>() / count;
+        let under = filled.iter().map(|&k| bed(k)).sum::<f64>() / count;
+        (xy(c) + 0.5 * (middle - xy(c)), 0.5 * (bed(c) + under))
+    };
     let (mut positions, mut normals, mut uvs, mut indices) = (Vec::new(), Vec::new(), Vec::<Vec2>::new(), Vec::new());
     let outline = &s.pan.0;
     for j in 0..n - 1 {
@@ -366,15 +389,11 @@ fn rice_surface(s: &Snapshot) -> Option<CpuMesh> {
             let rim_height = inside.iter().map(|&k| h[k]).sum::<f64>() / inside.len() as f64;
             let offset = s.texture_offsets.as_ref().and_then(|o| o.get(j * (n - 1) + i)).copied().unwrap_or_default();
             let base = positions.len() as u32;
-            // the rice's edge: a corner holding none is drawn halfway toward
-            // the corners that do, so the edge runs diagonally, not in steps
-            let filled: Vec<usize> = corners.iter().copied().filter(|&k| depth[k] > THIN).collect();
-            let middle = filled.iter().map(|&k| xy(k)).sum::<Vector2<f64>>() / filled.len() as f64;
             for &k in &corners {
                 let (p, height) = if !s.inside[k] {
                     (onto_outline(xy(k), outline), rim_height)
                 } else if depth[k] <= THIN {
-                    (xy(k) + 0.5 * (middle - xy(k)), h[k])
+                    edge(k)
                 } else {
                     (xy(k), h[k])
                 };
@@ -428,6 +447,20 @@ fn grains(s: &Snapshot, to_world: &dyn Fn(Vector3<f64>) -> Vector3<f64>) -> Opti
             let d = Vector3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
                 * (2.0 * p.radius);
             put(Point3::from(p.position + d).coords, &mut rng);
+        }
+    }
+    let (table_z, patches) = &s.table;
+    let on_the_table = |c: &Vector2<f64>| c.x.abs().max(c.y.abs()) < f64::from(TABLE_HALF) - PATCH / 2.0;
+    for &(centre, volume) in patches.iter().filter(|(c, _)| on_the_table(c)) {
+        // the same grains in a patch from frame to frame, as deep as its rice
+        let seed = centre.x.to_bits() ^ centre.y.to_bits().rotate_left(29);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let depth = volume / (PATCH * PATCH);
+        let count = ((volume / GRAIN_VOLUME * 12.0).ceil() as usize).clamp(1, 120);
+        for _ in 0..count {
+            let d = Vector2::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * PATCH;
+            let z = table_z + 0.3 * GRAIN + rng.random::<f64>() * depth;
+            put(Vector3::new(centre.x + d.x, centre.y + d.y, z), &mut rng);
         }
     }
     (!transformations.is_empty()).then(|| Instances { transformations, ..Default::default() })

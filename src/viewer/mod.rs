@@ -5,6 +5,7 @@
 mod convert;
 pub mod draw;
 mod error;
+pub mod history;
 pub mod layers;
 mod offscreen;
 pub mod overlay;

@@ -8,7 +8,8 @@
 //! Home, or the remote's Home button) rest position, V / L / G / E debug
 //! layers, Q or Esc quit. Mouse: drag to orbit (right drag when the left
 //! button tilts the emulated pan), wheel to zoom. The panel at the right
-//! ([`super::panel`]) has a button for each key, and slow motion.
+//! ([`super::panel`]) has a button for each key, slow motion, the scene,
+//! recording and live plots; the overlay says only what the mouse does.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -26,9 +27,10 @@ use winit::platform::run_return::EventLoopExtRunReturn;
 
 use super::draw::{Drawing, default_camera};
 use super::error::{NoViewer, ViewerError};
+use super::history::History;
 use super::layers::Layers;
-use super::overlay::{self, FrameStats};
-use super::panel::{self, Action};
+use super::overlay;
+use super::panel::{self, Action, FrameStats, PanelState};
 use crate::remote::hand::HandInput;
 use crate::session::{Control, Frame, Mailbox};
 use crate::stats::RollingMedian;
@@ -160,8 +162,8 @@ struct App {
     layers: Layers,
     last: Option<Frame>,
     dirty: bool,
-    overlay: Option<Gm<Rectangle, ColorMaterial>>,
-    overlay_at: Option<Instant>,
+    /// The overlay, and whether it is a replay's.
+    overlay: Option<(Gm<Rectangle, ColorMaterial>, bool)>,
     frame_times: RollingMedian,
     frames: std::collections::VecDeque<Instant>,
     opened: Instant,
@@ -171,6 +173,9 @@ struct App {
     gui: GUI,
     /// The left button went down over the panel: its drag is the panel's.
     press_in_panel: bool,
+    panel_state: PanelState,
+    /// The last seconds of figures, for the panel's plots.
+    history: History,
 }
 
 /// Radians of tilt per pixel of drag.
@@ -188,7 +193,6 @@ impl App {
             last: None,
             dirty: false,
             overlay: None,
-            overlay_at: None,
             frame_times: RollingMedian::default(),
             frames: std::collections::VecDeque::new(),
             opened: Instant::now(),
@@ -196,6 +200,8 @@ impl App {
             home_until: None,
             gui: GUI::new(context),
             press_in_panel: false,
+            panel_state: PanelState::default(),
+            history: History::default(),
             opts,
         }
     }
@@ -246,6 +252,7 @@ impl App {
         }
         self.opts.mailbox.want_field.store(self.layers.need_field(), std::sync::atomic::Ordering::Relaxed);
         if let Some(f) = self.opts.mailbox.take() {
+            self.history.push(&f.status);
             self.last = Some(f);
             self.dirty = true;
         }
@@ -284,10 +291,12 @@ impl App {
             frame: self.frame_stats(),
             layers: self.layers,
             emulated_hand: self.opts.hand.is_some(),
+            history: &self.history,
         };
         let mut actions = Vec::new();
+        let state = &mut self.panel_state;
         self.gui.update(&mut input.events, input.accumulated_time, input.viewport, input.device_pixel_ratio, |ui| {
-            actions = panel::show(ui, &shown)
+            actions = panel::show(ui, &shown, state)
         });
         actions
     }
@@ -383,16 +392,13 @@ impl App {
         let flag = which(&mut self.layers);
         *flag = !*flag;
         self.dirty = true;
-        self.overlay_at = None;
     }
 
-    /// The overlay, redrawn four times a second.
+    /// The overlay, made again only when the session's kind shows.
     fn draw_overlay(&mut self, screen: &RenderTarget<'_>, viewport: Viewport) {
-        if self.overlay_at.is_none_or(|t| t.elapsed() > Duration::from_millis(250)) {
-            self.overlay_at = Some(Instant::now());
-            let status = self.last.as_ref().map(|f| f.status.clone()).unwrap_or_default();
-            let stats = self.frame_stats();
-            let lines = overlay::lines(&status, &stats, self.layers, self.opts.hand.is_some());
+        let replay = self.last.as_ref().is_some_and(|f| f.status.speed.is_some());
+        if self.overlay.as_ref().is_none_or(|o| o.1 != replay) {
+            let lines = overlay::lines(replay, self.opts.hand.is_some());
             let width = viewport.width.clamp(200, 760);
             self.overlay = overlay::rasterise(&lines, width).map(|(w, h, pixels)| {
                 let texture =
@@ -402,10 +408,13 @@ impl App {
                     &CpuMaterial { albedo: Srgba::WHITE, albedo_texture: Some(texture), ..Default::default() },
                 );
                 let centre = (w as f32 / 2.0 + 8.0, viewport.height as f32 - h as f32 / 2.0 - 8.0);
-                Gm::new(Rectangle::new(&self.context, centre, three_d::degrees(0.0), w as f32, h as f32), material)
+                (
+                    Gm::new(Rectangle::new(&self.context, centre, three_d::degrees(0.0), w as f32, h as f32), material),
+                    replay,
+                )
             });
         }
-        if let Some(o) = &self.overlay {
+        if let Some((o, _)) = &self.overlay {
             screen.clear(ClearState::depth(1.0));
             screen.render(Camera::new_2d(viewport), o, &[]);
         }

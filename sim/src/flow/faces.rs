@@ -2,7 +2,7 @@
 //! neighbouring heightfield cells along x and along y, each knowing its
 //! cells, its neighbours and the bed under it.
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Matrix2, Vector2, Vector3};
 
 use crate::heightfield::Heightfield;
 use crate::pan::Pan;
@@ -54,12 +54,23 @@ pub struct Face {
     pub bed_gradient: Vector2<f64>,
     /// The bed's Hessian there (1/m).
     pub hessian: Matrix2<f64>,
+    /// `|∇b|²` there.
+    pub s2: f64,
+    /// `1 + |∇b|²`.
+    pub one_s2: f64,
+    /// `√(1 + |∇b|²)`.
+    pub root: f64,
+    /// The bed's unit normal there.
+    pub normal: Vector3<f64>,
     /// The four faces of the other axis around it, for the velocity across it.
     pub cross: [u32; 4],
     /// The faces of its own axis before and after it along the axis.
     pub along: [u32; 2],
     /// The faces of its own axis beside it (−, + across the axis).
     pub side: [u32; 2],
+    /// The cell behind the upwind cell that rice can come from, for rice
+    /// moving toward `+axis` (behind `lo`) and toward `−axis` (behind `hi`).
+    pub behind: [u32; 2],
 }
 
 /// The faces of `hf`'s cells in `pan` that touch a cell over the bottom,
@@ -103,6 +114,9 @@ pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
                 };
                 id[axis][a * (n + 1) + b] = faces.len() as u32;
                 place.push((a as isize, b as isize));
+                let slope = pan.bed_gradient(at);
+                let s2 = slope.norm_squared();
+                let root = (1.0 + s2).sqrt();
                 faces.push(Face {
                     index: faces.len() as u32,
                     axis,
@@ -111,11 +125,16 @@ pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
                     kind,
                     at,
                     bed: pan.bed(at),
-                    bed_gradient: pan.bed_gradient(at),
+                    bed_gradient: slope,
                     hessian: pan.bed_hessian(at),
+                    s2,
+                    one_s2: 1.0 + s2,
+                    root,
+                    normal: Vector3::new(-slope.x, -slope.y, 1.0) / root,
                     cross: [NONE; 4],
                     along: [NONE; 2],
                     side: [NONE; 2],
+                    behind: [NONE; 2],
                 });
             }
         }
@@ -151,5 +170,46 @@ pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
         let (i, j) = ((c % n) as isize, (c / n) as isize);
         *slot = [face_id(0, j, i), face_id(0, j, i + 1), face_id(1, i, j), face_id(1, i, j + 1)];
     }
+    // the cell upstream of cell `c` along `axis` (behind it for rice moving
+    // toward +axis when `forward`), if rice can come from there
+    let upstream = |faces: &[Face], c: u32, axis: usize, forward: bool| -> u32 {
+        if c == NONE {
+            return NONE;
+        }
+        let f = cell_faces[c as usize][2 * axis + usize::from(!forward)];
+        if f == NONE {
+            return NONE;
+        }
+        let face = &faces[f as usize];
+        let other = if forward { face.lo } else { face.hi };
+        if face.kind.moves() { other } else { NONE }
+    };
+    let behind: Vec<[u32; 2]> =
+        faces.iter().map(|f| [upstream(&faces, f.lo, f.axis, true), upstream(&faces, f.hi, f.axis, false)]).collect();
+    for (f, b) in faces.iter_mut().zip(behind) {
+        f.behind = b;
+    }
     (faces, cell_faces)
+}
+
+/// Per cell, the neighbours its depth's slope is taken over: along x and
+/// along y, the cell across its low and its high face where rice can pass
+/// (`NONE` beside a wall or beyond the pan).
+pub fn slope_neighbours(faces: &[Face], cell_faces: &[[u32; 4]]) -> Vec<[u32; 4]> {
+    cell_faces
+        .iter()
+        .map(|f| {
+            let side = |face: u32, low: bool| -> u32 {
+                if face == NONE {
+                    return NONE;
+                }
+                let fc = &faces[face as usize];
+                if !fc.kind.moves() {
+                    return NONE;
+                }
+                if low { fc.lo } else { fc.hi }
+            };
+            [side(f[0], true), side(f[1], false), side(f[2], true), side(f[3], false)]
+        })
+        .collect()
 }

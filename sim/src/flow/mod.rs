@@ -66,6 +66,12 @@ impl FrameMotion {
         let w = self.omega;
         self.force - self.alpha.cross(&r) - w.cross(&w.cross(&r)) - 2.0 * w.cross(&v)
     }
+
+    /// [`FrameMotion::at`] for rice at rest at `r`: `F − α×r − ω×(ω×r)`.
+    pub fn at_rest(&self, r: Vector3<f64>) -> Vector3<f64> {
+        let w = self.omega;
+        self.force - self.alpha.cross(&r) - w.cross(&w.cross(&r))
+    }
 }
 
 /// Rice leaving over a wok's lip in one step.
@@ -107,8 +113,87 @@ pub struct Flow {
     slopes: Vec<[f64; 2]>,
     /// Scratch: per cell, its tracer's share at the sub-step's start.
     share: Vec<f64>,
+    /// Per cell, the cells its depth's slope is taken over (−x, +x, −y, +y).
+    slope_cells: Vec<[u32; 4]>,
     /// Whether the last step ended with every face at rest.
     at_rest: bool,
+    /// The fastest face (m/s) after the last [`Flow::accelerate`], while
+    /// nothing else changed the velocities.
+    fastest: Option<f64>,
+    /// While the rice lies still: how far each face is from starting to move.
+    rest: Option<Rest>,
+}
+
+/// The bed at rest, found by a pass over every face from velocities all
+/// zero under the motion `motion`: per face, how much the force on its rice
+/// (m/s²) may change from `motion`'s before it could move at all. While the
+/// heights stay the same bit for bit and the velocities zero, a later pass
+/// evaluates only the faces whose margin the motion's change may have used
+/// up; every other face would give exactly zero, as it did.
+#[derive(Debug, Clone, PartialEq)]
+struct Rest {
+    motion: FrameMotion,
+    /// The step and the friction it was found with.
+    dt: f64,
+    friction: (f64, f64),
+    /// The heights it was found at.
+    heights: Vec<f64>,
+    /// Per face, the change of force (m/s²) it stays at rest under.
+    slack: Vec<f64>,
+    /// The farthest a face's rice is from the pan's origin (m).
+    reach: f64,
+}
+
+impl Rest {
+    /// Whether it still holds for `hf` at step `dt` with `friction`.
+    fn holds(&self, hf: &Heightfield, dt: f64, friction: (f64, f64)) -> bool {
+        self.dt == dt
+            && self.friction == friction
+            && self.heights.len() == hf.heights.len()
+            && self.heights.iter().zip(&hf.heights).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    /// A bound (m/s²) on how much the force on rice at rest within
+    /// [`Rest::reach`] of the origin changed from this motion's to `m`'s:
+    /// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
+    fn change(&self, m: &FrameMotion) -> f64 {
+        let o = &self.motion;
+        let turn = (m.omega - o.omega).norm() * (m.omega.norm() + o.omega.norm());
+        let bound = (m.force - o.force).norm() + ((m.alpha - o.alpha).norm() + turn) * self.reach;
+        bound * (1.0 + 1e-9) + 1e-12
+    }
+}
+
+/// What a face at rest gives in the pass that finds [`Rest`]: how much the
+/// force may change before it could move.
+#[derive(Debug, Clone, Copy)]
+struct Margin {
+    /// The speed along the bed one sub-step of the force would give, over
+    /// the sub-step (m/s²), friction aside.
+    push: f64,
+    /// `μ N` (m/s², 0 without a load).
+    hold: f64,
+    /// The normal load `N` (m/s²).
+    load: f64,
+    /// How fast `push − hold` can grow with the force: `√(1+|∇b|²)(1 + k|∇h|) + μ`.
+    rate: f64,
+}
+
+impl Margin {
+    /// The change of force (m/s²) under which the face stays at rest in
+    /// steps of `dt`: the speed it gets stays below [`REST`] (friction
+    /// holds, or what it leaves is less).
+    fn slack(&self, dt: f64) -> f64 {
+        let limit = REST / dt * (1.0 - 1e-6);
+        let slop = 1e-9 * (self.push + self.hold + 1.0);
+        let free = (limit - slop - self.push) / self.rate;
+        if self.load > 0.0 {
+            let held = ((limit - slop - (self.push - self.hold)) / self.rate).min(self.load);
+            held.max(free)
+        } else {
+            free
+        }
+    }
 }
 
 /// Sectors the lip's outflow is gathered into per step.
@@ -119,6 +204,7 @@ impl Flow {
     pub fn new(pan: &Pan, hf: &Heightfield) -> Self {
         let (faces, cell_faces) = build(pan, hf);
         let count = faces.len();
+        let slope_cells = faces::slope_neighbours(&faces, &cell_faces);
         Self {
             faces,
             velocity: vec![0.0; count],
@@ -129,7 +215,10 @@ impl Flow {
             out: vec![0.0; hf.heights.len()],
             slopes: vec![[0.0; 2]; hf.heights.len()],
             share: Vec::new(),
+            slope_cells,
             at_rest: true,
+            fastest: Some(0.0),
+            rest: None,
         }
     }
 
@@ -141,10 +230,17 @@ impl Flow {
         Vector2::new(0.5 * (v(0) + v(1)), 0.5 * (v(2) + v(3)))
     }
 
+    /// Whether every face is at rest (no velocity anywhere).
+    pub fn is_still(&self) -> bool {
+        self.at_rest
+    }
+
     /// Stops all motion (the rice left the pan, or a new pile is laid).
     pub fn stop(&mut self) {
         self.velocity.iter_mut().for_each(|v| *v = 0.0);
         self.at_rest = true;
+        self.fastest = Some(0.0);
+        self.rest = None;
     }
 
     /// Rice of `volume` (m³) arriving in cell `c` with horizontal velocity
@@ -163,6 +259,8 @@ impl Flow {
             }
         }
         self.at_rest = false;
+        self.fastest = None;
+        self.rest = None;
     }
 
     /// One step of `dt` (s): the heights of `hf` flow under `motion`; what
@@ -204,7 +302,7 @@ impl Flow {
             // take the last bit whole rather than leave a sliver
             let sub = if left - sub < 1e-9 * dt { left } else { sub };
             info.capped |= sub > bound * (1.0 + 1e-9);
-            let moving = self.accelerate(hf, motion, sub, friction);
+            let moving = self.accelerate(hf, motion, sub, dt, friction);
             if !moving && self.at_rest {
                 // nothing moves, and nothing would start to: the rest of the step is the same
                 break;
@@ -215,7 +313,7 @@ impl Flow {
             info.substeps += 1;
             left -= sub;
         }
-        info.max_speed = self.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        info.max_speed = self.fastest();
         let outflow: Vec<LipOutflow> = lip
             .iter()
             .filter(|s| s.0 > 0.0)
@@ -239,25 +337,48 @@ impl Flow {
     fn stable_step(&self, hf: &Heightfield, motion: &FrameMotion) -> f64 {
         let load = motion.force.norm() + motion.omega.norm_squared() * 0.5 + motion.alpha.norm() * 0.5;
         let deepest = hf.heights.iter().copied().fold(0.0, f64::max);
-        let fastest = self.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let speed = fastest + (load * deepest).sqrt() + 1e-9;
+        let speed = self.fastest() + (load * deepest).sqrt() + 1e-9;
         CFL * self.l / speed
     }
 
+    /// The fastest face (m/s).
+    fn fastest(&self) -> f64 {
+        self.fastest.unwrap_or_else(|| self.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+    }
+
     /// The faces' velocities after `dt` (Jacobi: every face from the same
-    /// state); returns whether any face moves.
-    fn accelerate(&mut self, hf: &Heightfield, motion: &FrameMotion, dt: f64, friction: (f64, f64)) -> bool {
+    /// state); returns whether any face moves. While the rice lies still as
+    /// at the last pass ([`Rest`]), only the faces whose margin the motion's
+    /// change may have used up are evaluated: the others give zero, as a
+    /// full pass would. `step` is the whole step, for the margins.
+    fn accelerate(&mut self, hf: &Heightfield, motion: &FrameMotion, dt: f64, step: f64, friction: (f64, f64)) -> bool {
         let (mu, mu_repose) = friction;
         // k = tan δ / tan φ: a pile on a level bed stands at the angle of repose
         let pressure = mu / mu_repose;
+        let mut rest = self.rest.take().filter(|r| self.at_rest && r.holds(hf, step, friction));
+        let change = rest.as_ref().map(|r| r.change(motion));
+        if rest.is_none() {
+            // the heights may have changed since the slopes were taken
+            self.depth_slopes(&hf.heights);
+        }
+        // a pass from velocities all zero finds every face's margin
+        let mut found = (self.at_rest && rest.is_none()).then(|| vec![f64::INFINITY; self.faces.len()]);
+        let (mut reach, mut evaluated) = (0.0f64, 0usize);
         let h = &hf.heights;
         let l = self.l;
         let depth = |c: u32| if c == NONE { 0.0 } else { h[c as usize] };
-        self.depth_slopes(h);
         let slopes = &self.slopes;
         let cross_slope = |c: u32, axis: usize| if c == NONE { 0.0 } else { slopes[c as usize][axis] };
+        let velocity = &self.velocity;
         let mut moving = false;
+        let mut fastest = 0.0f64;
         for (k, face) in self.faces.iter().enumerate() {
+            if let (Some(r), Some(c)) = (rest.as_ref(), change) {
+                if r.slack[k] > c {
+                    self.next[k] = 0.0;
+                    continue;
+                }
+            }
             if !face.kind.moves() {
                 self.next[k] = 0.0;
                 continue;
@@ -268,20 +389,44 @@ impl Flow {
                 continue;
             }
             let (along, across) = (face.axis, 1 - face.axis);
-            let u = self.velocity[k];
-            let cross_v = face.cross.iter().filter(|&&f| f != NONE).map(|&f| self.velocity[f as usize]);
-            let (sum, count) = cross_v.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+            let u = velocity[k];
+            let (mut sum, mut count) = (0.0, 0usize);
+            for &f in &face.cross {
+                if f != NONE {
+                    sum += velocity[f as usize];
+                    count += 1;
+                }
+            }
             let w = if count > 0 { sum / count as f64 } else { 0.0 };
-            let mut vel = Vector2::zeros();
-            vel[along] = u;
-            vel[across] = w;
             // the depth's gradient at the face, and the bed's
             let mut depth_slope = Vector2::zeros();
             depth_slope[along] = (hb - ha) / l;
             depth_slope[across] = 0.5 * (cross_slope(face.lo, across) + cross_slope(face.hi, across));
             let at = Vector3::new(face.at.x, face.at.y, face.bed + 0.25 * (ha + hb));
-            let advect = advection(&self.velocity, face, vel, l);
-            let next = yielding(motion, face, at, vel, depth_slope, pressure, mu, advect, dt);
+            let next = if u == 0.0 && w == 0.0 {
+                // rice at rest here: no advection, no bend, no Coriolis force
+                let (next, margin) = starting(motion, face, at, depth_slope, pressure, mu, dt);
+                let slack = margin.slack(step);
+                if let Some(found) = found.as_mut() {
+                    found[k] = slack;
+                    reach = reach.max(at.norm());
+                }
+                if let (Some(r), Some(c)) = (rest.as_mut(), change) {
+                    // what it has left against the motion `rest` was found at
+                    r.slack[k] = slack - c;
+                    evaluated += 1;
+                }
+                next
+            } else {
+                if let Some(found) = found.as_mut() {
+                    found[k] = f64::NEG_INFINITY;
+                }
+                let mut vel = Vector2::zeros();
+                vel[along] = u;
+                vel[across] = w;
+                let advect = advection(velocity, face, vel, l);
+                yielding(motion, face, at, vel, depth_slope, pressure, mu, advect, dt)
+            };
             let mut n_along = next[along];
             // no velocity out of a dry cell (there is no rice there to carry it), none below rest
             if (n_along > 0.0 && ha <= DRY) || (n_along < 0.0 && hb <= DRY) || n_along.abs() < REST {
@@ -295,48 +440,49 @@ impl Flow {
             }
             self.next[k] = n_along;
             moving |= n_along != 0.0;
+            fastest = fastest.max(n_along.abs());
         }
         std::mem::swap(&mut self.velocity, &mut self.next);
-        moving
+        self.fastest = Some(fastest);
+        if moving {
+            return true;
+        }
+        if let Some(slack) = found {
+            // a pass from rest that found it at rest: the margins hold from now on
+            let mut r = rest.unwrap_or_else(|| Rest {
+                motion: *motion,
+                dt: step,
+                friction,
+                heights: Vec::new(),
+                slack: Vec::new(),
+                reach: 0.0,
+            });
+            r.heights.clear();
+            r.heights.extend_from_slice(h);
+            (r.motion, r.dt, r.friction, r.slack, r.reach) = (*motion, step, friction, slack, reach);
+            self.rest = Some(r);
+        } else if rest.is_some() && evaluated * 8 <= self.faces.len() {
+            // still few faces near moving: keep the margins
+            self.rest = rest;
+        }
+        false
     }
 
     /// Each cell's depth slope along x and y: the central difference over
     /// its neighbours across open faces (one-sided beside a wall, 0 alone).
     fn depth_slopes(&mut self, h: &[f64]) {
         let l = self.l;
-        for (c, faces) in self.cell_faces.iter().enumerate() {
+        for (c, nb) in self.slope_cells.iter().enumerate() {
             for axis in 0..2 {
-                let side = |face: u32, low: bool| -> Option<f64> {
-                    if face == NONE {
-                        return None;
-                    }
-                    let fc = &self.faces[face as usize];
-                    if !fc.kind.moves() {
-                        return None;
-                    }
-                    let other = if low { fc.lo } else { fc.hi };
-                    (other != NONE).then(|| h[other as usize])
-                };
-                self.slopes[c][axis] = match (side(faces[2 * axis], true), side(faces[2 * axis + 1], false)) {
-                    (Some(a), Some(b)) => (b - a) / (2.0 * l),
-                    (Some(a), None) => (h[c] - a) / l,
-                    (None, Some(b)) => (b - h[c]) / l,
-                    (None, None) => 0.0,
+                let (a, b) = (nb[2 * axis], nb[2 * axis + 1]);
+                self.slopes[c][axis] = match (a != NONE, b != NONE) {
+                    (true, true) => (h[b as usize] - h[a as usize]) / (2.0 * l),
+                    (true, false) => (h[c] - h[a as usize]) / l,
+                    (false, true) => (h[b as usize] - h[c]) / l,
+                    (false, false) => 0.0,
                 };
             }
         }
-    }
-
-    /// The cell upstream of cell `c` along `axis` (behind it for rice moving
-    /// in `+axis` when `forward`), if rice can come from there.
-    fn upstream(&self, c: u32, axis: usize, forward: bool) -> Option<usize> {
-        let f = self.cell_faces[c as usize][2 * axis + usize::from(!forward)];
-        if f == NONE {
-            return None;
-        }
-        let face = &self.faces[f as usize];
-        let other = if forward { face.lo } else { face.hi };
-        (face.kind.moves() && other != NONE).then_some(other as usize)
     }
 
     /// Moves the rice through the faces over `dt`: upwind volumes, each
@@ -363,10 +509,11 @@ impl Flow {
             // the depth at the face: the upwind cell's, with its slope limited
             // (minmod) toward the face (second order where the depth is smooth)
             let hf_up = h[from as usize];
-            let behind = self.upstream(from, face.axis, u > 0.0);
-            let depth = match (behind, to) {
-                (Some(b), t) if t != NONE => hf_up + 0.5 * minmod(hf_up - h[b], h[t as usize] - hf_up),
-                _ => hf_up,
+            let behind = face.behind[if u > 0.0 { 0 } else { 1 }];
+            let depth = if behind != NONE && to != NONE {
+                hf_up + 0.5 * minmod(hf_up - h[behind as usize], h[to as usize] - hf_up)
+            } else {
+                hf_up
             };
             let v = u.abs() * depth.max(0.0) * l * dt;
             self.moved[k] = v;
@@ -426,27 +573,65 @@ fn yielding(
     dt: f64,
 ) -> Vector2<f64> {
     let slope = face.bed_gradient;
-    let s2 = slope.norm_squared();
-    let root = (1.0 + s2).sqrt();
-    let normal = Vector3::new(-slope.x, -slope.y, 1.0) / root;
+    let (root, normal) = (face.root, face.normal);
     let force = motion.at(at, Vector3::new(vel.x, vel.y, slope.dot(&vel)));
     let f_n = force.dot(&normal);
     let tangential = force - normal * f_n;
-    // the push the curved bed gives rice moving along it
-    let bend = (vel.transpose() * face.hessian * vel)[(0, 0)] / root;
+    // the push the curved bed gives rice moving along it (0 over `root` is itself)
+    let bend = (vel.transpose() * face.hessian * vel)[(0, 0)];
+    let bend = if bend == 0.0 { bend } else { bend / root };
     let load = -f_n + bend;
-    let mut accel = tangential.xy() - slope * (bend / root) + advect;
+    let mut accel = tangential.xy() - slope * (if bend == 0.0 { bend } else { bend / root }) + advect;
     if load > 0.0 {
         // the earth pressure: the depth's gradient pressed by the normal load
-        accel -= depth_slope * (k * load / (1.0 + s2));
+        accel -= depth_slope * (k * load / face.one_s2);
     }
-    let mut next = vel + accel * dt;
+    let next = vel + accel * dt;
     if load > 0.0 {
-        // Coulomb friction along the motion on the bed, never reversing it
         let speed = (next.norm_squared() + slope.dot(&next).powi(2)).sqrt();
-        next *= if speed > 0.0 { (1.0 - mu * load * dt / speed).max(0.0) } else { 0.0 };
+        return friction(next, speed, mu * load * dt);
     }
     next
+}
+
+/// [`yielding`] for rice at rest at the face (no velocity there or around
+/// it: no advection, no bend, no Coriolis force), with the face's margin.
+fn starting(
+    motion: &FrameMotion,
+    face: &Face,
+    at: Vector3<f64>,
+    depth_slope: Vector2<f64>,
+    k: f64,
+    mu: f64,
+    dt: f64,
+) -> (Vector2<f64>, Margin) {
+    let slope = face.bed_gradient;
+    let normal = face.normal;
+    let force = motion.at_rest(at);
+    let f_n = force.dot(&normal);
+    let tangential = force - normal * f_n;
+    let load = -f_n;
+    let mut accel = tangential.xy();
+    if load > 0.0 {
+        accel -= depth_slope * (k * load / face.one_s2);
+    }
+    let next = accel * dt;
+    let speed = (next.norm_squared() + slope.dot(&next).powi(2)).sqrt();
+    let hold = if load > 0.0 { mu * load } else { 0.0 };
+    let rate = face.root * (1.0 + k * depth_slope.norm()) + mu;
+    let margin = Margin { push: speed / dt, hold, load, rate };
+    (if load > 0.0 { friction(next, speed, mu * load * dt) } else { next }, margin)
+}
+
+/// Coulomb friction along the motion on the bed, taking up to `held` (m/s)
+/// of the velocity `next` (its speed along the bed `speed`), never reversing it.
+fn friction(next: Vector2<f64>, speed: f64, held: f64) -> Vector2<f64> {
+    if speed > 0.0 && held < speed {
+        next * (1.0 - held / speed).max(0.0)
+    } else {
+        // held ≥ speed: all of it (the quotient is at least 1)
+        next * 0.0
+    }
 }
 
 /// `minmod(a, b)`: the smaller slope when both have one sign, else 0.
@@ -470,7 +655,9 @@ fn advection(velocity: &[f64], face: &Face, vel: Vector2<f64>, l: f64) -> Vector
     let d_along = if vel[along] > 0.0 { u - neighbour(face.along[0]) } else { neighbour(face.along[1]) - u };
     let d_across = if vel[across] > 0.0 { u - neighbour(face.side[0]) } else { neighbour(face.side[1]) - u };
     let mut a = Vector2::zeros();
-    a[along] = -(vel[along] * d_along + vel[across] * d_across) / l;
+    let rate = -(vel[along] * d_along + vel[across] * d_across);
+    // 0 over `l` is itself
+    a[along] = if rate == 0.0 { rate } else { rate / l };
     a
 }
 

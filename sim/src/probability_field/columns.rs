@@ -24,22 +24,22 @@ impl ProbabilityField {
     pub fn rotate_contents(&mut self, r: &Matrix3<f64>) {
         let Some(b) = self.occupied else { return };
         let mut held = Vec::with_capacity(self.sums.count);
-        self.rows_in(b, |j, k, row| {
-            for (di, e) in row.iter_mut().enumerate().filter(|(_, e)| **e > 0.0) {
-                held.push(([b.lo[0] + di, j, k], std::mem::take(e)));
+        self.e.runs_mut(b, |run, cells| {
+            for (di, e) in cells.iter_mut().enumerate().filter(|(_, e)| **e > 0.0) {
+                held.push(([run.i + di, run.j, run.k], std::mem::take(e)));
             }
         });
         // where r takes cell (i, j, k)'s centre, as a sum of three steps
         let (at0, steps) = (r * self.origin, [r.column(0) * self.l, r.column(1) * self.l, r.column(2) * self.l]);
         let (mut lo, mut hi) = ([usize::MAX; 3], [0; 3]);
+        // per corner, the brick it fell in last: the next cell's corner is most often in it too
+        let mut near = [(usize::MAX, 0); 8];
         for (ijk, amount) in held {
-            let from = self.index(ijk[0], ijk[1], ijk[2]);
             let at = at0 + steps[0] * ijk[0] as f64 + steps[1] * ijk[1] as f64 + steps[2] * ijk[2] as f64;
-            let s = i16::from(self.labels[from]);
+            let s = i16::from(self.labels.at(ijk[0], ijk[1], ijk[2]));
             let mut corners = self.trilinear(at);
             for (c, w) in corners.iter_mut() {
-                let cell = self.index(c[0], c[1], c[2]);
-                if (i16::from(self.labels[cell]) - s).abs() > 1 {
+                if (i16::from(self.labels.at(c[0], c[1], c[2])) - s).abs() > 1 {
                     *w = 0.0;
                 }
             }
@@ -47,9 +47,8 @@ impl ProbabilityField {
             // no cell the rule lets it reach: the rice stays where it was
             let (corners, share) =
                 if reach > 0.0 { (&corners[..], amount / reach) } else { (&[(ijk, 1.0)][..], amount) };
-            for (c, w) in corners.iter().filter(|c| c.1 > 0.0) {
-                let cell = self.index(c[0], c[1], c[2]);
-                self.e[cell] += share * w;
+            for ((c, w), near) in corners.iter().zip(&mut near).filter(|c| c.0.1 > 0.0) {
+                *self.e.get_mut_near(*c, near) += share * w;
                 for a in 0..3 {
                     (lo[a], hi[a]) = (lo[a].min(c[a]), hi[a].max(c[a]));
                 }
@@ -61,7 +60,7 @@ impl ProbabilityField {
 
     /// The eight cells around `p` (pan frame) with their trilinear weights,
     /// the indices clamped to the field.
-    fn trilinear(&self, p: Vector3<f64>) -> [([usize; 3], f64); 8] {
+    pub(super) fn trilinear(&self, p: Vector3<f64>) -> [([usize; 3], f64); 8] {
         let rel = (p - self.origin) / self.l;
         let mut base = [0usize; 3];
         let mut frac = [0.0; 3];
@@ -95,18 +94,14 @@ impl ProbabilityField {
         let per = (side / self.l).round().max(1.0) as usize;
         let across = |a: usize| (b.hi[a] - b.lo[a]) / per + 1;
         let mut sums = vec![(Vector3::zeros(), 0.0); across(0) * across(1)];
-        for k in b.lo[2]..=b.hi[2] {
-            for j in b.lo[1]..=b.hi[1] {
-                for i in b.lo[0]..=b.hi[0] {
-                    let v = self.e[self.index(i, j, k)];
-                    if v > 0.0 {
-                        let patch = &mut sums[(j - b.lo[1]) / per * across(0) + (i - b.lo[0]) / per];
-                        patch.0 += Vector3::new(i as f64, j as f64, k as f64) * v;
-                        patch.1 += v;
-                    }
-                }
+        self.e.runs(b, |run, cells| {
+            let (j, k) = (run.j, run.k);
+            for (i, &v) in (run.i..).zip(cells).filter(|c| *c.1 > 0.0) {
+                let patch = &mut sums[(j - b.lo[1]) / per * across(0) + (i - b.lo[0]) / per];
+                patch.0 += Vector3::new(i as f64, j as f64, k as f64) * v;
+                patch.1 += v;
             }
-        }
+        });
         sums.into_iter().filter(|p| p.1 > 0.0).map(|(m, e)| (self.origin + m / e * self.l, e)).collect()
     }
 
@@ -232,7 +227,7 @@ mod tests {
         let r = *nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), 0.3).matrix();
         f.rotate_contents(&r);
         assert!((f.centroid().unwrap() - r * before).norm() < 1e-12);
-        assert!((f.e.iter().sum::<f64>() - f.e_up).abs() < 1e-18);
+        assert!((f.stored_cells().map(|c| c.1).sum::<f64>() - f.e_up).abs() < 1e-18);
     }
 
     #[test]
@@ -247,10 +242,10 @@ mod tests {
         let (i, j) = f.column_of(&hf, 220);
         let l3 = f.l.powi(3);
         for k in 1..=3 {
-            assert!((f.e[f.index(i, j, k)] - l3).abs() < 1e-18);
+            assert!((f.expected(f.index(i, j, k)) - l3).abs() < 1e-18);
         }
         let rest = 0.05 * f.l * f.l - 3.0 * l3;
-        assert!((f.e[f.index(i, j, 4)] - rest).abs() < 1e-18);
-        assert_eq!(f.e[f.index(i, j, 5)], 0.0);
+        assert!((f.expected(f.index(i, j, 4)) - rest).abs() < 1e-18);
+        assert_eq!(f.expected(f.index(i, j, 5)), 0.0);
     }
 }

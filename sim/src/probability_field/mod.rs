@@ -7,17 +7,24 @@
 //! the six faces is a conversion region `B_1..B_6` (3.15).
 //!
 //! Each cell stores its expected volume `E = E_up·f` (3.6) directly, so
-//! `f = E/E_up` and `E_up = ΣE` (3.7). Work is limited to the bounding box of
-//! occupied cells plus the cells a hypersurface touches, and a step's
-//! relaxation passes over that box once (decay, targets, dust, sums): the
-//! count `N_e` (3.17) and the centroid `G_E` (3.8) are kept up to date as
-//! cells change, not counted again.
+//! `f = E/E_up` and `E_up = ΣE` (3.7). The cells are stored in bricks that
+//! exist only where rice is or a hypersurface reaches ([`bricks`]), and the
+//! labels by column ([`labels`]): memory and work follow the occupied cells,
+//! not the grid. A step's relaxation passes over those cells once (decay,
+//! targets, dust, sums) in flat index order: the count `N_e` (3.17) and the
+//! centroid `G_E` (3.8) are kept up to date as cells change, not counted again.
 
+mod bricks;
 mod columns;
+#[cfg(test)]
+mod dense_reference;
+mod labels;
 mod relax;
 
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector3;
 
+use self::bricks::Bricks;
+use self::labels::{ColumnLabels, label_of};
 use super::heightfield::Heightfield;
 use super::pan::Pan;
 
@@ -66,10 +73,10 @@ pub struct ProbabilityField {
     pub(crate) l: f64,
     /// Centre of cell (0, 0, 0) in the pan frame.
     pub(crate) origin: Vector3<f64>,
-    /// Expected volume per cell (m³ × δ).
-    e: Vec<f64>,
-    /// Label per cell (see [`label`]).
-    pub(crate) labels: Vec<u8>,
+    /// Expected volume per cell (m³ × δ), 0 outside its bricks.
+    e: Bricks,
+    /// Labels per column (see [`label`]).
+    labels: ColumnLabels,
     /// `E_up`, kept exact: what the cells must hold.
     e_up: f64,
     /// Holds every cell with `E > 0` (after a [`ProbabilityField::take`] it
@@ -103,21 +110,16 @@ impl ProbabilityField {
         let l = hf.l;
         let half = (n as f64 - 1.0) / 2.0;
         let origin = Vector3::new(-half * l, -half * l, -0.5 * l);
-        let count = dims[0] * dims[1] * dims[2];
-        let mut f = Self {
+        Self {
             dims,
             l,
             origin,
-            e: vec![0.0; count],
-            labels: vec![0; count],
+            e: Bricks::new(dims),
+            labels: ColumnLabels::new(pan, dims, l, origin),
             e_up: 0.0,
             occupied: None,
             sums: Sums::default(),
-        };
-        for c in 0..count {
-            f.labels[c] = label_of(pan, f.centre(c));
         }
-        f
     }
 
     /// Cells along x, y, z.
@@ -140,24 +142,58 @@ impl ProbabilityField {
         self.e_up
     }
 
+    /// The bytes the field's cells and labels take on the heap.
+    pub fn heap_bytes(&self) -> usize {
+        self.e.bytes() + self.labels.bytes()
+    }
+
+    /// The most [`ProbabilityField::heap_bytes`] has been.
+    pub fn peak_heap_bytes(&self) -> usize {
+        self.e.peak_bytes() + self.labels.bytes()
+    }
+
     /// The number of cells, `dims` multiplied.
     pub fn cell_count(&self) -> usize {
-        self.e.len()
+        self.dims.iter().product()
     }
 
     /// The expected volume `E` of cell `c` (m³ × δ).
     pub fn expected(&self, c: usize) -> f64 {
-        self.e[c]
+        self.e.get(self.ijk(c))
     }
 
     /// The label of cell `c` (see [`label`]).
     pub fn label(&self, c: usize) -> u8 {
-        self.labels[c]
+        let [i, j, k] = self.ijk(c);
+        self.labels.at(i, j, k)
+    }
+
+    /// The label of cell (i, j, k) (see [`label`]).
+    pub fn label_ijk(&self, i: usize, j: usize, k: usize) -> u8 {
+        self.labels.at(i, j, k)
     }
 
     /// The cells holding rice and what each holds (m³ × δ), in index order.
     pub fn occupied_cells(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        self.occupied.into_iter().flat_map(move |b| self.cells_in(b)).map(|c| (c, self.e[c])).filter(|c| c.1 > 0.0)
+        let mut out = Vec::with_capacity(self.sums.count);
+        if let Some(b) = self.occupied {
+            self.e.runs(b, |run, cells| {
+                let first = self.index(run.i, run.j, run.k);
+                out.extend(cells.iter().enumerate().filter(|c| *c.1 > 0.0).map(|(d, &e)| (first + d, e)));
+            });
+        }
+        out.into_iter()
+    }
+
+    /// Every cell the field stores (those outside hold 0) and its value,
+    /// in no particular order: for checks over all the cells.
+    pub fn stored_cells(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.e.stored().map(|([i, j, k], e)| (self.index(i, j, k), e))
+    }
+
+    /// Bricks of cells the field stores now.
+    pub fn stored_bricks(&self) -> usize {
+        self.e.live()
     }
 
     /// The flat index of cell (i, j, k).
@@ -242,17 +278,6 @@ impl ProbabilityField {
         Vector3::new(corner(0), corner(1), corner(2)).norm()
     }
 
-    /// Calls `f` on each row of a box (`i` from `lo[0]` to `hi[0]`), with
-    /// the row's `j`, `k` and its cells.
-    fn rows_in(&mut self, b: CellBox, mut f: impl FnMut(usize, usize, &mut [f64])) {
-        for k in b.lo[2]..=b.hi[2] {
-            for j in b.lo[1]..=b.hi[1] {
-                let (from, to) = (self.index(b.lo[0], j, k), self.index(b.hi[0], j, k));
-                f(j, k, &mut self.e[from..=to]);
-            }
-        }
-    }
-
     /// `N_e` (3.17): cells with `E > 0`.
     pub fn occupied_count(&self) -> usize {
         self.sums.count
@@ -266,15 +291,17 @@ impl ProbabilityField {
     /// Adds `amount` to cell `c`.
     pub fn add(&mut self, c: usize, amount: f64) {
         if amount > 0.0 {
-            if self.e[c] > 0.0 {
+            let ijk = self.ijk(c);
+            let e = self.e.get_mut(ijk);
+            if *e > 0.0 {
                 self.sums.count -= 1;
             }
-            self.e[c] += amount;
+            *e += amount;
             self.e_up += amount;
             self.sums.held += amount;
             self.sums.count += 1;
             self.sums.moment += self.centre(c) * amount;
-            self.occupied = Some(CellBox::grow(self.occupied, self.ijk(c)));
+            self.occupied = Some(CellBox::grow(self.occupied, ijk));
         }
     }
 
@@ -284,7 +311,7 @@ impl ProbabilityField {
     pub fn take(&mut self, cells: &[usize]) -> f64 {
         let mut taken = 0.0;
         for &c in cells {
-            let v = std::mem::take(&mut self.e[c]);
+            let v = self.e.take(self.ijk(c));
             if v > 0.0 {
                 taken += v;
                 self.sums.count -= 1;
@@ -310,12 +337,14 @@ impl ProbabilityField {
         let mut taken = 0.0;
         let mut emptied = Vec::new();
         for &c in cells {
-            let v = self.e[c] * fraction.max(0.0);
-            if v > 0.0 && self.e[c] - v <= 0.0 {
+            let ijk = self.ijk(c);
+            let e = self.e.get(ijk);
+            let v = e * fraction.max(0.0);
+            if v > 0.0 && e - v <= 0.0 {
                 // all of it, to rounding: taken as a whole cell
                 emptied.push(c);
             } else if v > 0.0 {
-                self.e[c] -= v;
+                *self.e.get_mut(ijk) -= v;
                 taken += v;
                 self.sums.moment -= self.centre(c) * v;
             }
@@ -345,19 +374,13 @@ impl ProbabilityField {
         let mut slab = b;
         slab.lo[axis] = layer;
         slab.hi[axis] = layer;
-        self.cells_in(slab).filter(|&c| self.e[c] > 0.0 && self.region_of(c) == Some(face)).collect()
-    }
-}
-
-fn label_of(pan: &Pan, p: Vector3<f64>) -> u8 {
-    if !pan.contains(Vector2::new(p.x, p.y)) {
-        label::OUTSIDE
-    } else if p.z < pan.bed(p.xy()) {
-        label::BELOW
-    } else if p.z < pan.height {
-        label::INSIDE
-    } else {
-        label::ABOVE
+        let mut out = Vec::new();
+        self.e.runs(slab, |run, cells| {
+            let first = self.index(run.i, run.j, run.k);
+            out.extend((first..first + cells.len()).zip(cells).filter(|c| *c.1 > 0.0).map(|c| c.0));
+        });
+        out.retain(|&c| self.region_of(c) == Some(face));
+        out
     }
 }
 
@@ -381,7 +404,7 @@ mod tests {
         f.add(b, 1.0);
         f.e_up = 4.0;
         let taken = f.take_part(&[a], 0.25);
-        assert!((taken - 0.75).abs() < 1e-15 && (f.e[a] - 2.25).abs() < 1e-15 && f.e[b] == 1.0);
+        assert!((taken - 0.75).abs() < 1e-15 && (f.expected(a) - 2.25).abs() < 1e-15 && f.expected(b) == 1.0);
         assert!((f.e_up - 3.25).abs() < 1e-15 && f.occupied_count() == 2);
         // the centroid moved toward the cell that kept all of its rice
         let g = f.centroid().unwrap();
@@ -417,7 +440,7 @@ mod tests {
         assert_eq!(at(0.0, 0.0, -0.005), label::BELOW);
         // no interior cell is outside the pan's XY except the margin ring
         let c = f.index(0, 11, 5);
-        assert_eq!(f.labels[c], label::OUTSIDE);
+        assert_eq!(f.label(c), label::OUTSIDE);
     }
 
     #[test]

@@ -46,6 +46,9 @@ pub struct Snapshot {
     pub field_cells: Vec<(Vector3<f64>, f64)>,
     /// Outer particles.
     pub particles: Vec<Particle>,
+    /// The table's height (m, world) and the rice lying on it: each patch's
+    /// centre (world x, y) and volume (m³), see [`Table`](crate::table::Table).
+    pub table: (f64, Vec<(Vector2<f64>, f64)>),
     /// Volumes.
     pub totals: Totals,
     /// The ellipsoidal hypersurface, for the debug layers.

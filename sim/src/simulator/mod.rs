@@ -35,6 +35,7 @@ use crate::probability_field::ProbabilityField;
 #[cfg(feature = "render")]
 use crate::render::TextureSliding;
 use crate::scene::{Scene, SceneError};
+use crate::table::Table;
 use crate::tracer::Tracer;
 
 /// The simulator: a scene's rice in the pan, in the field above it and in
@@ -55,6 +56,8 @@ pub struct Simulator {
     #[cfg(feature = "render")]
     texture: Option<TextureSliding>,
     spilled: f64,
+    /// Of the spilled rice, what fell onto the table.
+    table: Table,
     overflow: f64,
     /// Rice added after the start ([`Simulator::add_particles`], [`Simulator::add_to_pan`]), m³.
     added: f64,
@@ -96,6 +99,7 @@ impl Simulator {
             granular,
             tracer: None,
             spilled: 0.0,
+            table: Table::default(),
             overflow: 0.0,
             added: 0.0,
             rng: ChaCha8Rng::seed_from_u64(seed),
@@ -196,6 +200,14 @@ impl Simulator {
     /// The outer particles in flight (empty without an outer region).
     pub fn particles(&self) -> &[Particle] {
         self.particles.as_ref().map_or(&[], Particles::list)
+    }
+
+    /// The spilled rice that fell onto the table at `floor_z`: all of
+    /// `spilled` but what a too-full scene overflowed before the first step
+    /// and rice spilled where no particle carried it (no outer region, or
+    /// a release whose patches held nothing), which is not tracked.
+    pub fn table(&self) -> &Table {
+        &self.table
     }
 
     /// Whether the scene has an outer region.

@@ -12,22 +12,28 @@ use crate::pan::PanPose;
 use crate::particles::Particle;
 
 impl Simulator {
-    /// Free fall of the outer particles; with
+    /// Free fall of the outer particles, those that come down through the
+    /// table lying on it (spilled); with
     /// [`Rules::particle_contact`](super::Rules) they meet the pan on the
     /// way ([`contact`]). `fresh_after`: the last id before this step
     /// (particles after it were made at this pose).
     pub(super) fn move_particles(&mut self, last: &PanPose, pose: &PanPose, fresh_after: u64) {
         let meet = self.rules.particle_contact;
         let Some(ps) = self.particles.as_mut() else { return };
-        let (dt, p) = (self.scene.dt, &self.scene.params);
-        if !meet {
-            self.spilled += ps.step(dt, p.floor_z);
-            return;
+        let (dt, p, floor_z) = (self.scene.dt, &self.scene.params, self.scene.floor_z());
+        let fallen = if meet {
+            let sweep = contact::Sweep::new(&self.pan, last, pose, p.gamma);
+            ps.step_with(dt, floor_z, &mut |before, q| {
+                sweep.meet(before, q.id > fresh_after, q);
+            })
+        } else {
+            ps.step(dt, floor_z)
+        };
+        // summed first, then added: the spilled total rounds as it always has
+        self.spilled += fallen.iter().map(|q| q.volume).sum::<f64>();
+        for q in fallen {
+            self.table.put(q.position.xy(), q.volume);
         }
-        let sweep = contact::Sweep::new(&self.pan, last, pose, p.gamma);
-        self.spilled += ps.step_with(dt, p.floor_z, &mut |before, q| {
-            sweep.meet(before, q.id > fresh_after, q);
-        });
     }
 
     /// Particles inside the field's interior join the upper rice. Into an

@@ -31,6 +31,7 @@ impl Simulator {
             texture_offsets: self.texture.as_ref().map(|t| t.offsets().to_vec()),
             field_cells,
             particles: self.particles().to_vec(),
+            table: (self.scene.floor_z(), self.table.patches()),
             totals: self.totals(),
             ellipsoid: self.upper.as_ref().map(|u| u.ellipsoid),
             prisms: self.upper.as_ref().map_or_else(Vec::new, |u| u.prisms.clone()),

@@ -5,6 +5,7 @@
 //! the plots.
 
 pub mod output;
+pub mod plots;
 
 use std::path::Path;
 
@@ -13,15 +14,17 @@ use anyhow::Result;
 use crate::experiments::{Plan, read_peer, run};
 
 /// `chahan report`: runs the plan with a progress bar, adds the peer's
-/// figures if given, and writes the report into `out`.
-pub fn command(quick: bool, out: &Path, peer: Option<&Path>) -> Result<()> {
+/// figures if given, and writes the report into `out`; `threads` runs at
+/// a time (default: the logical cores).
+pub fn command(quick: bool, out: &Path, peer: Option<&Path>, threads: Option<usize>) -> Result<()> {
     let plan = Plan::new(quick);
-    let bar = indicatif::ProgressBar::new(plan.units());
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, usize::from));
+    let bar = indicatif::ProgressBar::new(crate::experiments::report::units(&plan));
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let mut report = run(quick, &mut |msg| {
+    let mut report = run(quick, threads, &|msg| {
         if msg.is_empty() {
             bar.inc(1);
         } else {

@@ -4,9 +4,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use plotters::prelude::*;
 
-use crate::experiments::{FlightFigures, GRIDS, Report, THESIS_FPS, grid};
+use crate::experiments::{FlightFigures, Report, THESIS_FPS, grid};
 
 /// Writes the three outputs into `dir`.
 pub fn write(report: &Report, dir: &Path) -> Result<()> {
@@ -15,14 +14,8 @@ pub fn write(report: &Report, dir: &Path) -> Result<()> {
     std::fs::write(dir.join("report.json"), json + "\n").with_context(|| format!("cannot write {}", dir.display()))?;
     std::fs::write(dir.join("report.md"), markdown(report))
         .with_context(|| format!("cannot write {}", dir.display()))?;
-    for (name, draw) in [
-        ("work_precision", work_precision as fn(&Report, &Path) -> Result<()>),
-        ("cost_per_cells", cost_per_cells),
-        ("tilt_error", tilt_error),
-    ] {
-        let svg = dir.join(format!("{name}.svg"));
-        draw(report, &svg)?;
-        to_png(&svg, &dir.join(format!("{name}.png")))?;
+    for svg in super::plots::draw_all(report, dir)? {
+        to_png(&svg, &svg.with_extension("png"))?;
     }
     Ok(())
 }
@@ -51,24 +44,33 @@ pub fn markdown(r: &Report) -> String {
     let _ = writeln!(s, "# chahan report{}\n", if r.quick { " (--quick)" } else { "" });
     let _ = writeln!(
         s,
-        "Machine: {} ({} logical cores); one core used; medians of one run.\n",
-        r.machine.cpu, r.machine.cores
+        "Machine: {} ({} logical cores); {} run(s) at a time, each on one core; medians of one run.\n",
+        r.machine.cpu, r.machine.cores, r.threads
     );
     let _ = writeln!(s, "## Step cost and error per grid and step (table 4.1)\n");
+    if let Some(g) = r.grid_runs.iter().find(|g| g.reference) {
+        let n = g.heightfield_cells.isqrt();
+        let _ = writeln!(
+            s,
+            "Every error is against one reference per recording: the {n}²/{}³ run at 1/{:.0} s (granular; the grid table's reference, the finest step the report runs that grid at). The column \"vs own finest step\" is the CoM RMSE against the same grid at the finest step run on it.\n",
+            n + 2,
+            1.0 / g.dt_s
+        );
+    }
     let _ = writeln!(
         s,
         "The thesis's FPS are whole frames with rendering on a 2.5 GHz Core 2 (E5200); here a step is the simulation alone, so the ratio (thesis frame over the median step with rice in the air) is an upper bound on the speed-up of the model.\n"
     );
     let _ = writeln!(
         s,
-        "| recording | cells (heightfield / field) | dt (s) | step median (µs) | p99 (µs) | rice in the air: median (µs) | inner / field / particles / conversions (µs) | CPU s per sim s | CoM RMSE (m) | heightfield L1 | spilled diff (cm³) | mass drift | thesis frame (µs) | ratio |"
+        "| recording | cells (heightfield / field) | dt (s) | step median (µs) | p99 (µs) | rice in the air: median (µs) | inner / field / particles / conversions (µs) | CPU s per sim s | CoM RMSE (m) | vs own finest step (m) | heightfield L1 | spilled diff (cm³) | mass drift | thesis frame (µs) | ratio |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for g in &r.grid_runs {
         let thesis = thesis_fps(g.heightfield_cells).map(|f| 1e6 / f);
         let _ = writeln!(
             s,
-            "| {} | {} / {} | 1/{:.0} | {:.1} | {:.1} | {:.1} | {:.1} / {:.1} / {:.1} / {:.1} | {:.4} | {} | {} | {:.2} | {:.1e} | {} | {} |",
+            "| {} | {} / {} | 1/{:.0} | {:.1} | {:.1} | {:.1} | {:.1} / {:.1} / {:.1} / {:.1} | {:.4} | {} | {:.2e} | {} | {:.2} | {:.1e} | {} | {} |",
             g.recording,
             g.heightfield_cells,
             g.field_cells,
@@ -82,6 +84,7 @@ pub fn markdown(r: &Report) -> String {
             g.stages.conversions,
             g.cpu_s_per_sim_s,
             if g.reference { "reference".into() } else { format!("{:.2e}", g.com_rmse_m) },
+            g.step_error_m,
             if g.reference { "-".into() } else { format!("{:.3}", g.heightfield_l1) },
             g.spilled_diff_m3 * 1e6,
             g.mass_drift,
@@ -95,7 +98,7 @@ pub fn markdown(r: &Report) -> String {
     if !r.dt_slopes.is_empty() {
         let _ = writeln!(
             s,
-            "\nConvergence in the step: slope of log(CoM error) over log(dt), per recording and grid (1 = first order; on coarse grids the grid's own error against the 39² reference dominates, so the slope flattens): {}\n",
+            "\nConvergence in the step: slope of log(CoM RMSE against the same grid at the finest step) over log(dt), per recording and grid (1 = first order): {}\n",
             r.dt_slopes
                 .iter()
                 .map(|d| format!("{} {}²: {:.2}", d.recording, d.grid, d.slope))
@@ -105,7 +108,7 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\nPlots: `work_precision.svg` (error against CPU time per simulated second, a curve per grid, a point per step), `cost_per_cells.svg` (step cost against field cells).\n"
+        "\nPlots: `work_precision` (a panel per recording: the error against the reference over CPU seconds per simulated second, a line per grid, a marker per step, real time and the thesis's frames marked), `cost_per_cells` (the step's median with rice in the air per recording, and with all of it in the pan, against the cells, log–log, with fitted slopes).\n"
     );
     s.push_str(&grid::markdown(&r.grid_convergence));
     let _ = writeln!(s, "## The upper rice as free particles or as the probability field (table 4.2)\n");
@@ -202,122 +205,20 @@ pub fn markdown(r: &Report) -> String {
             );
         }
     }
+    let _ = writeln!(
+        s,
+        "\n## Run time of this report\n\nThe timed small sections ran alone first (wall time); then every replay and toss the other sections ask for ran once, {} at a time, the longest first (per section: its runs' CPU time summed, a run two sections share counted in the first).\n\n| section | runs | seconds |\n|---|---|---|",
+        r.threads
+    );
+    for x in &r.sections {
+        let runs = if x.runs > 0 { x.runs.to_string() } else { "–".into() };
+        let _ = writeln!(s, "| {} | {runs} | {:.1} |", x.name, x.seconds);
+    }
+    let longest: Vec<String> = r.runs.iter().take(6).map(|(what, _, t)| format!("{what} ({t:.1} s)")).collect();
+    if !longest.is_empty() {
+        let _ = writeln!(s, "\nThe longest runs (CPU): {}.", longest.join(", "));
+    }
     s
-}
-
-fn series_color(i: usize) -> RGBColor {
-    [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-    ][i % 6]
-}
-
-/// A plotting error as an `anyhow` error.
-fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("plot: {e}")
-}
-
-type LogLog<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
-
-/// A log-log chart over the points' range, with its mesh and axis names.
-fn log_log<'a, 'b>(
-    root: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
-    caption: &str,
-    points: &[(f64, f64)],
-    axes: (&str, &str),
-) -> Result<LogLog<'a, 'b>> {
-    let (x0, x1) = bounds(points.iter().map(|p| p.0));
-    let (y0, y1) = bounds(points.iter().map(|p| p.1));
-    let mut chart = ChartBuilder::on(root)
-        .caption(caption, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-        .map_err(plot_err)?;
-    chart.configure_mesh().x_desc(axes.0).y_desc(axes.1).draw().map_err(plot_err)?;
-    Ok(chart)
-}
-
-fn work_precision(r: &Report, path: &Path) -> Result<()> {
-    let runs: Vec<_> =
-        r.grid_runs.iter().filter(|g| !g.reference && g.com_rmse_m > 0.0 && g.cpu_s_per_sim_s > 0.0).collect();
-    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let all: Vec<(f64, f64)> = runs.iter().map(|g| (g.cpu_s_per_sim_s, g.com_rmse_m)).collect();
-    if all.is_empty() {
-        return root.present().map_err(plot_err);
-    }
-    let mut chart = log_log(
-        &root,
-        "error against run time (per recording and grid; points: dt)",
-        &all,
-        ("CPU seconds per simulated second", "centre-of-mass RMSE to the reference (m)"),
-    )?;
-    for (i, g) in GRIDS.iter().enumerate() {
-        for rec in unique(runs.iter().map(|p| p.recording.clone())) {
-            let mut line: Vec<(f64, f64)> = runs
-                .iter()
-                .filter(|p| p.heightfield_cells == g * g && p.recording == rec)
-                .map(|p| (p.cpu_s_per_sim_s, p.com_rmse_m))
-                .collect();
-            line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            if line.is_empty() {
-                continue;
-            }
-            let c = series_color(i);
-            chart
-                .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))
-                .map_err(plot_err)?
-                .label(format!("{g}² cells, {rec}"))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(plot_err)?;
-        }
-    }
-    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(plot_err)?;
-    root.present().map_err(plot_err)
-}
-
-fn cost_per_cells(r: &Report, path: &Path) -> Result<()> {
-    let points: Vec<(f64, f64)> = r
-        .grid_runs
-        .iter()
-        .filter(|g| (g.dt_s - 1.0 / 240.0).abs() < 1e-9)
-        .map(|g| {
-            (g.field_cells as f64, if g.air_step_median_us > 0.0 { g.air_step_median_us } else { g.step_median_us })
-        })
-        .collect();
-    let root = SVGBackend::new(path, (800, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    if points.is_empty() {
-        return root.present().map_err(plot_err);
-    }
-    let mut chart = log_log(
-        &root,
-        "cost of a step with the rice in the air against cells (dt = 1/240 s)",
-        &points,
-        ("field cells", "median step with the rice in the air (µs)"),
-    )?;
-    chart.draw_series(points.iter().map(|&p| Circle::new(p, 5, series_color(0).filled()))).map_err(plot_err)?;
-    root.present().map_err(plot_err)
-}
-
-fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let v: Vec<f64> = values.filter(|v| *v > 0.0 && v.is_finite()).collect();
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(0.0, f64::max);
-    if v.is_empty() { (1e-6, 1.0) } else { (lo / 1.5, hi * 1.5) }
-}
-
-fn unique(items: impl Iterator<Item = String>) -> Vec<String> {
-    let mut v: Vec<String> = items.collect();
-    v.sort();
-    v.dedup();
-    v
 }
 
 /// The flight table: per recording, the tosses' apex time against free
@@ -395,70 +296,18 @@ fn wok_tables(s: &mut String, r: &Report) {
     let _ = writeln!(s, "\n## What spills against the step\n");
     let _ = writeln!(
         s,
-        "Converged: the share at 1/240 s within max(1 point, 5 %) of the finest step's.\n\n| motion | grid | {} | converged |",
+        "Median over the seeds (least–most in brackets). Converged: the share at 1/240 s within max(1 point, 5 %) of the finest step's.\n\n| motion | grid | {} | converged |",
         steps.join(" | ")
     );
     let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(steps.len()));
     for m in &r.spill {
-        let shares: Vec<String> = m.spilled.iter().map(|(_, v)| format!("{:.1} %", v * 100.0)).collect();
+        let shares: Vec<String> = (m.spilled.iter().zip(&m.range))
+            .map(|((_, v), (lo, hi))| match lo < hi {
+                true => format!("{:.1} % ({:.1}–{:.1})", v * 100.0, lo * 100.0, hi * 100.0),
+                false => format!("{:.1} %", v * 100.0),
+            })
+            .collect();
         let ok = m.converged().map_or("–", |c| if c { "yes" } else { "no" });
         let _ = writeln!(s, "| {} | {}² | {} | {ok} |", m.motion, m.n, shares.join(" | "));
     }
-}
-
-/// The tilt error over time on the session the default filter scores worst,
-/// every filter the report ran on it.
-fn tilt_error(r: &Report, path: &Path) -> Result<()> {
-    let root = SVGBackend::new(path, (800, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(plot_err)?;
-    let default = crate::fusion::Filter::default().name();
-    let worst = r
-        .script_fusion_runs
-        .iter()
-        .filter(|s| s.filter == default)
-        .max_by(|a, b| a.rmse_deg.total_cmp(&b.rmse_deg))
-        .map(|s| s.script.clone());
-    let Some(worst) = worst else { return root.present().map_err(plot_err) };
-    let runs: Vec<_> = r.script_fusion_runs.iter().filter(|s| s.script == worst && !s.errors.is_empty()).collect();
-    let t_end = runs.iter().flat_map(|s| s.errors.iter().map(|e| e.0)).fold(0.0, f64::max).max(1.0);
-    // the scale follows the filters that stay near the truth; the others run off its top
-    const CLIP: f64 = 30.0;
-    let largest = runs.iter().flat_map(|s| s.errors.iter().map(|e| e.1)).fold(1.0, f64::max);
-    let top = largest.min(CLIP) * 1.05;
-    let clipped = if largest > CLIP { format!(", clipped at {CLIP:.0}°") } else { String::new() };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("tilt error over time, session {worst} (each 0.1 s: its largest{clipped})"),
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(44)
-        .y_label_area_size(56)
-        .build_cartesian_2d(0.0..t_end, 0.0..top)
-        .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("tilt error (°)")
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .y_label_formatter(&|y| if top < 5.0 { format!("{y:.1}") } else { format!("{y:.0}") })
-        .draw()
-        .map_err(plot_err)?;
-    for (i, s) in runs.iter().enumerate() {
-        let c = series_color(i);
-        let line: Vec<(f64, f64)> = s.errors.iter().map(|&(t, e)| (t, e.min(top))).collect();
-        chart
-            .draw_series(LineSeries::new(line, c.stroke_width(2)))
-            .map_err(plot_err)?
-            .label(format!("{} ({:.2}° RMSE)", s.filter, s.rmse_deg))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(plot_err)?;
-    root.present().map_err(plot_err)
 }
