@@ -198,8 +198,8 @@ pub struct FusionParams {
     /// [`TranslationModel::Spring`]: time constant of the pull back to rest (s). 0.4 s.
     pub translation_time_constant: f64,
     /// [`TranslationModel::Zupt`]: for the first `free_motion` s of a
-    /// motion, the time constant (s) of the weak pull back to rest and of
-    /// the accelerometer offset's learning: a toss moves freely. 3 s.
+    /// motion, the time constant (s) of the weak pull back to rest: a toss
+    /// moves freely. 10 s.
     pub free_time_constant: f64,
     /// [`TranslationModel::Zupt`]: how long a motion counts as a toss (s);
     /// over as long again the time constant becomes `moving_time_constant`. 0.4 s.

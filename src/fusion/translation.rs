@@ -334,6 +334,49 @@ mod tests {
         assert!(tr.position.norm() < 1e-3 && tr.velocity.norm() < 1e-3, "{tr:?}");
     }
 
+    /// A 13 cm toss in 0.35 s whose true acceleration is given exactly at
+    /// 100 Hz samples (the first `onset` s after the toss starts), still
+    /// before and after: the largest position error while it moves (m).
+    fn toss_error(smooth: bool, onset: f64) -> f64 {
+        let (h, period, dt) = (0.13, 0.35, 0.01);
+        let w = std::f64::consts::TAU / period;
+        let z = |u: f64| {
+            let x = (u / period).clamp(0.0, 1.0);
+            if smooth { 64.0 * h * (x * (1.0 - x)).powi(3) } else { h * (1.0 - (w * u).cos()) / 2.0 }
+        };
+        let p = FusionParams::default();
+        let mut tr = Translation::default();
+        let mut worst = 0.0f64;
+        for k in 0..200 {
+            let u = k as f64 * dt - 0.5 - onset;
+            let inside = (0.0..period).contains(&u);
+            let acc = if inside { (z(u + 1e-4) - 2.0 * z(u) + z(u - 1e-4)) / 1e-8 } else { 0.0 };
+            let m =
+                Measured { acceleration: Vector3::new(0.0, 0.0, acc), still: u < 0.0 || u > period, turning: false };
+            tr.advance(dt, m, &p);
+            if inside {
+                worst = worst.max((tr.position.z - z(u)).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_toss_is_followed_as_closely_as_its_samples_allow() {
+        let onsets = [0.0, 0.002, 0.005, 0.008];
+        let worst = |smooth| onsets.iter().map(|&o| toss_error(smooth, o)).fold(0.0, f64::max);
+        let (cosine, smooth) = (worst(false), worst(true));
+        // a hand's toss (minimum jerk): 1.3 cm, within the 2 cm target (the
+        // sample's acceleration held over the interval before it is half a
+        // sample early, and the free motion's 10 s spring pulls 0.5 cm; a
+        // trapezoid over the samples measured 0.7 cm)
+        assert!(smooth < 0.015, "{smooth}");
+        // a cosine toss's 21 m/s² step at the start cannot be placed within
+        // its 10 ms sample interval: its velocity is up to 0.2 m/s off for
+        // the whole toss, 3.0 cm (a trapezoid: 3.0 cm too)
+        assert!(cosine > 0.025 && cosine > 2.0 * smooth, "{cosine} {smooth}");
+    }
+
     #[test]
     fn a_held_push_settles_at_u_tau_squared_at_any_stiffness() {
         for (tau, dt) in [(0.4, 0.01), (0.4, 1.0 / 960.0), (0.001, 1.0 / 30.0), (0.01, 1.0 / 120.0)] {

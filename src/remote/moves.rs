@@ -119,6 +119,9 @@ pub enum Move {
         period: f64,
         /// Wrist flick (rad).
         flick: f64,
+        /// The hand's acceleration rises from zero (a minimum-jerk toss)
+        /// rather than starting at its peak (a cosine's).
+        smooth: bool,
     },
 }
 
@@ -216,7 +219,12 @@ impl Move {
                 let w = TAU * hz * u;
                 Vector3::new(w.cos() - 1.0, w.sin(), 0.0) * (radius * env)
             }
-            Self::Toss { height, period, .. } => Vector3::new(0.0, 0.0, toss_height(u, 0.0, height, period)),
+            Self::Toss { height, period, smooth: false, .. } => {
+                Vector3::new(0.0, 0.0, toss_height(u, 0.0, height, period))
+            }
+            Self::Toss { height, period, smooth: true, .. } => {
+                Vector3::new(0.0, 0.0, minimum_jerk_toss_height(u, height, period))
+            }
             _ => Vector3::zeros(),
         }
     }
@@ -226,6 +234,15 @@ impl Move {
     pub fn translates(&self) -> bool {
         !matches!(self, Self::Table | Self::Hold { .. } | Self::PickUp | Self::PutDown)
     }
+}
+
+/// A toss whose acceleration, velocity and position all start and end at
+/// zero (`64 h x³(1 − x)³`, `x = u/period`: the minimum-jerk path through
+/// the top, as a hand moves, Flash & Hogan 1985): +19.2 h/T² m/s² at most
+/// on the way up, −24 h/T² at the top.
+fn minimum_jerk_toss_height(u: f64, height: f64, period: f64) -> f64 {
+    let x = (u / period).clamp(0.0, 1.0);
+    64.0 * height * (x * (1.0 - x)).powi(3)
 }
 
 /// A shake's strength: on over 0.15 s, off over the last 0.15 s.
@@ -279,7 +296,9 @@ mod tests {
         ends_level_at_home(Move::Faces { turn: 0.2, yaw }, 7.0);
         ends_level_at_home(Move::Wok { hz: 2.7, slide: 0.03, rock: 0.2 }, 10.0 / 2.7);
         ends_level_at_home(Move::Stir { hz: 1.5, radius: 0.04, tilt: 0.1 }, 6.0);
-        ends_level_at_home(Move::Toss { height: 0.13, period: 0.35, flick: 0.1 }, 0.6);
+        for smooth in [false, true] {
+            ends_level_at_home(Move::Toss { height: 0.13, period: 0.35, flick: 0.1, smooth }, 0.6);
+        }
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! ([`super::scripts::FusionSession`]): a shake right after pick-up, fast
 //! rolls that turn the up vector over about the handle with lost reports,
 //! six faces with fast turns between them, a wok toss, stirring, tosses
-//! separated by stillness, and ten minutes of all of these mixed. Each is
+//! separated by stillness (their acceleration starting at its peak, or
+//! rising from zero as a hand's does), and ten minutes of all of these
+//! mixed. Each is
 //! drawn from a seed: the unit's gyro offset (up to ±5 °/s per axis off its
 //! block), how long the remote lies on the table before it is picked up
 //! (0.3–0.5 s from its first sample, or not at all: every third seed
@@ -110,12 +112,24 @@ pub enum Kind {
     /// Ten minutes of all of these in a random order, with holds, rests on
     /// the table and a lost report now and then.
     Mixed,
+    /// The tosses of [`Kind::Tosses`] made as a hand makes them: the
+    /// acceleration rises from zero (minimum jerk) instead of starting at
+    /// its peak. (Last: a kind's number seeds its session.)
+    SmoothTosses,
 }
 
 impl Kind {
     /// Every kind.
-    pub const ALL: [Kind; 7] =
-        [Self::PickupShake, Self::Rolls, Self::Faces, Self::Wok, Self::Stir, Self::Tosses, Self::Mixed];
+    pub const ALL: [Kind; 8] = [
+        Self::PickupShake,
+        Self::Rolls,
+        Self::Faces,
+        Self::Wok,
+        Self::Stir,
+        Self::Tosses,
+        Self::SmoothTosses,
+        Self::Mixed,
+    ];
 
     /// The name in the report.
     pub fn name(self) -> &'static str {
@@ -127,6 +141,7 @@ impl Kind {
             Self::Stir => "stir",
             Self::Tosses => "tosses",
             Self::Mixed => "mixed-10min",
+            Self::SmoothTosses => "smooth-tosses",
         }
     }
 }
@@ -245,9 +260,9 @@ impl Plan {
         self.push(mv, (len * hz).round() / hz);
     }
 
-    fn toss(&mut self, height: f64, period: f64) {
+    fn toss(&mut self, height: f64, period: f64, smooth: bool) {
         let flick = self.rng.random_range(0f64..6.0).to_radians();
-        self.push(Move::Toss { height, period, flick }, period);
+        self.push(Move::Toss { height, period, flick, smooth }, period);
     }
 
     fn rest_on_table(&mut self, len: f64) {
@@ -330,14 +345,15 @@ impl PlaySession {
                 p.stir(15.0);
                 p.still(1.0);
             }
-            Kind::Tosses => {
+            Kind::Tosses | Kind::SmoothTosses => {
+                let smooth = kind == Kind::SmoothTosses;
                 p.still(1.0);
                 for _ in 0..3 {
-                    p.toss(0.13, 0.35);
+                    p.toss(0.13, 0.35, smooth);
                     p.still(1.2);
                 }
                 for _ in 0..8 {
-                    p.toss(0.06, 0.25);
+                    p.toss(0.06, 0.25, smooth);
                     let len = p.rng.random_range(0.9..1.2);
                     p.still(len);
                 }
@@ -359,7 +375,7 @@ impl PlaySession {
                     for _ in 0..p.rng.random_range(2..6) {
                         let h = p.rng.random_range(0.04..0.13);
                         let period = p.rng.random_range(0.25..0.35);
-                        p.toss(h, period);
+                        p.toss(h, period, false);
                         let len = p.rng.random_range(0.6..1.5);
                         p.still(len);
                     }
