@@ -71,7 +71,13 @@ fn the_quick_report_writes_markdown_json_and_plots() {
     let sessions = chahan::experiments::scored_sessions(true).len();
     assert!(scripted.len() >= sessions && scripted.len() % sessions == 0, "every session: {}", scripted.len());
     assert!(scripted.iter().all(|r| r["rmse_deg"].as_f64().unwrap() < 1.5), "{scripted:?}");
+    // the translation scored beside the tilt: the quick plan's tosses have stops
+    let tosses: Vec<_> = scripted.iter().filter(|r| r["script"] == "tosses/1").collect();
+    assert!(!tosses.is_empty() && tosses.iter().all(|r| r["translation"]["stops"].as_u64() >= Some(10)), "{tosses:?}");
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let row = md.lines().find(|l| l.starts_with("| gated_vqf | tosses/1 |")).unwrap_or_default();
+    assert_eq!(row.matches('|').count(), 8, "tilt and translation columns: {row}");
+    assert!(row.contains("stops)"), "{row}");
     assert!(md.contains("table 4.1") && md.contains("table 4.2") && md.contains("E5200"));
     // the grid table: both models, coarser grids against a reference
     let grid = &j["grid_convergence"];

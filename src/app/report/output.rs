@@ -151,18 +151,34 @@ pub fn markdown(r: &Report) -> String {
     }
     let _ = writeln!(
         s,
-        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = {}), fed the gyro minus a zero-rate from the first {} s, through the same decoding and scoring. `clipped_vqf` (the default) is VQF's core behind chahan's clipping handling and the bias learnt from any half second of stillness. On all twelve BROAD trials (`examples/broad_score.rs` with the BROAD folder): clipped_vqf mean 0.66°, worst 1.53°; chahan 0.78°, 1.82°; VQF 1.88°, 15.56° (the official VQF 2.1.2 gives 1.88° and 15.6° on these files); Madgwick 3.14°, 8.36°.",
+        "\n`vqf` and `madgwick` are the reference filters (the `vqf-rs` port of VQF and the `ahrs` crate's Madgwick filter, β = {}), fed the gyro minus a zero-rate from the first {} s, through the same decoding and scoring. `gated_vqf` (the default) is VQF's core with the accelerometer weighed by how far the remote is from measuring gravity alone, the gyro integrated to second order over the samples' own times, and the bias learnt from a quarter second of stillness (or guessed in the hand); `clipped_vqf`, the former default, is VQF's core behind chahan's clipping handling.",
         crate::fusion::MADGWICK_BETA,
         crate::fusion::REFERENCE_ZERO_RATE_S
     );
     let _ = writeln!(
         s,
-        "\nOn whole scripted sessions, scored from the first sample to the last with nothing excluded (the emulated remote with noise, quantisation, clipping and a gyro up to ±5 °/s per axis off its block; 1 s of rest, six faces, slow tilts with wrist yaw, tosses, turning over, a 7 Hz shake that clips, a 1400 °/s spin; truth: the session's own orientation):\n"
+        "\nOn whole scored sessions, from the first sample to the last with nothing excluded (the emulated remote with noise, quantisation, clipping, a gyro up to ±5 °/s per axis off its block and the reports its link loses): the project's own (`project/seed`) and sessions of other shapes (a shake right after pick-up, rolls that turn the up vector over, fast faces, a wok toss, stirring, tosses separated by stillness whose acceleration starts at its peak (`tosses`) or rises from zero as a hand's does (`smooth-tosses`), ten minutes mixed; every third seed starts in the hand). Tilt: the inclination error's RMSE and largest value. Translation, each filter with its own (`clipped_vqf` the spring, the others zero-velocity updates), against the remote's true displacement: the largest error while the hand moves and 0.1 s after each stop (targets 2 and 0.5 cm on tosses separated by stillness), and the acceleration's RMS error in the 1–5 Hz band beside the true acceleration's RMS there.\n"
     );
-    let _ = writeln!(s, "| filter | script | RMSE (°) | max (°) |");
-    let _ = writeln!(s, "|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| filter | session | RMSE (°) | max (°) | moving, largest (cm) | 0.1 s after stops (cm) | 1–5 Hz acceleration error / RMS (m/s²) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for f in &r.script_fusion_runs {
-        let _ = writeln!(s, "| {} | {} | {:.2} | {:.2} |", f.filter, f.script, f.rmse_deg, f.max_deg);
+        let t = &f.translation;
+        let after =
+            if t.stops > 0 { format!("{:.2} ({} stops)", t.after_stop_max_m * 100.0, t.stops) } else { "–".into() };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {after} | {:.2} / {:.2} |",
+            f.filter,
+            f.script,
+            f.rmse_deg,
+            f.max_deg,
+            t.moving_max_m * 100.0,
+            t.band_acc_rmse,
+            t.band_acc_rms
+        );
     }
     let _ = writeln!(s, "\n## Rigid-body peer\n");
     if r.peer_runs.is_empty() {
