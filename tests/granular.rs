@@ -140,6 +140,9 @@ fn held_at_90_degrees_all_of_it_leaves_as_particles_and_falls() {
         assert!((table.volume() - t.spilled).abs() < 1e-12, "{n}²: {}", table.volume());
         let c = table.centre().unwrap();
         assert!(c.y < 0.0 && c.y > -0.4 && c.x.abs() < 0.05, "{n}²: {c:?}");
+        // a heap no steeper than the rice's angle of repose (30°), not a column
+        assert!(table.steepest() <= 30f64.to_radians().tan() + 1e-6, "{n}²: {}", table.steepest());
+        assert!(table.patches().len() > 20, "{n}²: {} patches", table.patches().len());
     }
 }
 

@@ -2,7 +2,7 @@
 //! at `floor_z`: spilled, out of play, kept where it came down so it can be
 //! drawn and measured.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 
 use nalgebra::Vector2;
 
@@ -16,14 +16,55 @@ pub const PATCH: f64 = 0.02;
 pub struct Table {
     /// Volume (m³) per patch, keyed by the patch's indices along x and y.
     patches: BTreeMap<(i64, i64), f64>,
+    /// The steepest the rice stands between neighbouring patches: `tan φ`
+    /// of the angle of repose (`None`: it stays where it fell).
+    slope: Option<f64>,
 }
 
 impl Table {
-    /// Puts `volume` (m³) down where it came down, `at` (world x, y; m).
-    /// A point that is not finite is put at the origin's patch.
+    /// A bare table whose rice stands no steeper than `repose_deg` (°).
+    pub fn new(repose_deg: f64) -> Self {
+        let slope = repose_deg.to_radians().tan();
+        Self { patches: BTreeMap::new(), slope: (slope.is_finite() && slope > 0.0).then_some(slope) }
+    }
+
+    /// Puts `volume` (m³) down where it came down, `at` (world x, y; m);
+    /// a heap steeper than the repose between patches slides down onto its
+    /// neighbours. A point that is not finite is put at the origin's patch.
     pub fn put(&mut self, at: Vector2<f64>, volume: f64) {
         let index = |x: f64| if x.is_finite() { (x / PATCH).floor().clamp(-1e9, 1e9) as i64 } else { 0 };
-        *self.patches.entry((index(at.x), index(at.y))).or_insert(0.0) += volume;
+        let key = (index(at.x), index(at.y));
+        *self.patches.entry(key).or_insert(0.0) += volume;
+        if let Some(slope) = self.slope {
+            self.slide_from(key, slope);
+        }
+    }
+
+    /// The rice of `start` and of every patch it reaches slides down to its
+    /// lower neighbours until no step between patches is over `slope`·[`PATCH`]:
+    /// each move halves the excess of a step, so the volume is kept exactly.
+    fn slide_from(&mut self, start: (i64, i64), slope: f64) {
+        let (area, allowed) = (PATCH * PATCH, slope * PATCH);
+        let mut queue = VecDeque::from([start]);
+        // every move lowers the heap; the bound only guards against rounding
+        let mut moves = 0usize;
+        while let Some(k) = queue.pop_front() {
+            for d in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let n = (k.0.saturating_add(d.0), k.1.saturating_add(d.1));
+                let (here, there) =
+                    (self.patches.get(&k).copied().unwrap_or(0.0), self.patches.get(&n).copied().unwrap_or(0.0));
+                let excess = (here - there) / area - allowed;
+                if excess <= 1e-9 || moves > 1_000_000 {
+                    continue;
+                }
+                let moved = 0.5 * excess * area;
+                self.patches.insert(k, here - moved);
+                *self.patches.entry(n).or_insert(0.0) += moved;
+                moves += 1;
+                queue.push_back(n);
+                queue.push_back(k);
+            }
+        }
     }
 
     /// The patches: centre (world x, y; m) and the volume lying there (m³),
@@ -31,6 +72,20 @@ impl Table {
     pub fn patches(&self) -> Vec<(Vector2<f64>, f64)> {
         let centre = |i: i64| (i as f64 + 0.5) * PATCH;
         self.patches.iter().map(|(&(i, j), &v)| (Vector2::new(centre(i), centre(j)), v)).collect()
+    }
+
+    /// The steepest step between neighbouring patches (rise over run): at
+    /// most `tan φ` of the angle of repose once the rice has slid.
+    pub fn steepest(&self) -> f64 {
+        let height = |k: &(i64, i64)| self.patches.get(k).copied().unwrap_or(0.0) / (PATCH * PATCH);
+        let mut most = 0.0f64;
+        for (&(i, j), &v) in &self.patches {
+            let here = v / (PATCH * PATCH);
+            for n in [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)] {
+                most = most.max((here - height(&n)) / PATCH);
+            }
+        }
+        most
     }
 
     /// All the rice on the table (m³).
@@ -65,6 +120,29 @@ mod tests {
         assert!((c - Vector2::new(0.31, -0.09)).norm() < 1e-12 && (v - 3e-6).abs() < 1e-18);
         let centre = t.centre().unwrap_or_default();
         assert!((centre.x - (0.31 * 3.0 - 0.31) / 4.0).abs() < 1e-12, "{centre}");
+    }
+
+    #[test]
+    fn a_heap_slides_down_to_the_angle_of_repose_and_keeps_its_volume() {
+        let mut t = Table::new(30.0);
+        // 200 cm³ poured on one spot, a clump at a time
+        for _ in 0..200 {
+            t.put(Vector2::new(0.001, 0.001), 1e-6);
+        }
+        assert!((t.volume() - 2e-4).abs() < 1e-15, "{}", t.volume());
+        let heights: BTreeMap<(i64, i64), f64> = t.patches.iter().map(|(&k, &v)| (k, v / (PATCH * PATCH))).collect();
+        assert!(t.steepest() <= 30f64.to_radians().tan() + 1e-6, "{}", t.steepest());
+        assert!(heights.values().all(|&h| h >= 0.0));
+        // a 30° cone of 200 cm³ is 6.9 cm in radius and 4.0 cm high, about
+        // the patch it fell on
+        let top = heights.values().copied().fold(0.0, f64::max);
+        assert!(top > 0.03 && top < 0.07, "{top}");
+        let centre = t.centre().unwrap_or_default();
+        assert!((centre - Vector2::new(0.01, 0.01)).norm() < 0.002, "{centre}");
+        // without a repose it stays where it fell
+        let mut heap = Table::default();
+        heap.put(Vector2::new(0.001, 0.001), 2e-4);
+        assert_eq!(heap.patches().len(), 1);
     }
 
     #[test]

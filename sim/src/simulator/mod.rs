@@ -86,6 +86,7 @@ impl Simulator {
         let field = scene.regions.upper.then(|| ProbabilityField::new(&pan, &inner, scene.field_layers));
         let particles = (scene.regions.upper && scene.regions.outer).then(Particles::default);
         let granular = rules.granular_inner.then(|| Granular::new(&pan, &inner));
+        let table = Table::new(scene.params.repose_deg);
         let mut sim = Self {
             #[cfg(feature = "render")]
             texture: scene.texture_sliding.then(|| TextureSliding::new(inner.n())),
@@ -99,7 +100,7 @@ impl Simulator {
             granular,
             tracer: None,
             spilled: 0.0,
-            table: Table::default(),
+            table,
             overflow: 0.0,
             added: 0.0,
             rng: ChaCha8Rng::seed_from_u64(seed),
