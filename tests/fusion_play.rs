@@ -1,7 +1,8 @@
 //! Play sessions of other shapes than the project's own (a shake right
 //! after pick-up, rolls with lost reports, fast faces, wok, stirring,
-//! tosses, ten minutes mixed; three seeds each, every third starting in
-//! the hand) scored whole against their own truth, tilt and translation.
+//! cosine and smooth tosses, ten minutes mixed; three seeds each, every
+//! third starting in the hand) scored whole against their own truth, tilt
+//! and translation.
 
 use chahan::experiments::{run_session, scored_sessions};
 use chahan::fusion::{Filter, FusionParams};
@@ -49,8 +50,9 @@ fn zero_velocity_updates_keep_the_pan_with_the_hand_between_tosses() {
         assert!(zupt.stops >= 10, "seed {seed}: {zupt:?}");
         assert!(zupt.moving_max_m < 0.5 * spring.moving_max_m, "seed {seed}: {zupt:?} vs {spring:?}");
         assert!(zupt.after_stop_max_m < 0.5 * spring.after_stop_max_m, "seed {seed}: {zupt:?} vs {spring:?}");
-        // the targets are 2 cm while moving and 0.5 cm 0.1 s after a stop
-        // (the first not met: see the README); these bounds hold what is measured
+        // the targets are 2 cm while moving and 0.5 cm 0.1 s after a stop:
+        // a cosine toss's step in acceleration keeps the first out of reach
+        // at 100 Hz (see the next test); these bounds hold what is measured
         assert!(zupt.moving_max_m < 0.036 && zupt.after_stop_max_m < 0.012, "seed {seed}: {zupt:?}");
         // the return home after a stop is not a push the rice feels: in the
         // tossing band the acceleration is within a few per cent of its RMS
@@ -58,8 +60,9 @@ fn zero_velocity_updates_keep_the_pan_with_the_hand_between_tosses() {
     }
 }
 
-/// The same tosses as a hand makes them, the acceleration rising from zero
-/// (minimum jerk) instead of starting at its peak: on the seeds that start
+/// Tosses of the same heights and periods as a hand makes them, the
+/// acceleration rising from zero instead of starting at its peak (their
+/// own seeds' draws): on the seeds that start
 /// with a rest the targets hold, 2 cm while moving and 0.5 cm 0.1 s after
 /// a stop. (A cosine toss starts with a 21 m/s² step, which 100 Hz samples
 /// cannot place within their 10 ms: see `translation.rs`.)

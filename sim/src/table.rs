@@ -30,31 +30,36 @@ impl Table {
 
     /// Puts `volume` (m³) down where it came down, `at` (world x, y; m);
     /// a heap steeper than the repose between patches slides down onto its
-    /// neighbours. A point that is not finite is put at the origin's patch.
+    /// neighbours. A point that is not finite is put at the origin's patch;
+    /// a volume that is not finite and above zero is kept where it fell.
     pub fn put(&mut self, at: Vector2<f64>, volume: f64) {
         let index = |x: f64| if x.is_finite() { (x / PATCH).floor().clamp(-1e9, 1e9) as i64 } else { 0 };
         let key = (index(at.x), index(at.y));
         *self.patches.entry(key).or_insert(0.0) += volume;
-        if let Some(slope) = self.slope {
+        if let (Some(slope), true) = (self.slope, volume.is_finite() && volume > 0.0) {
             self.slide_from(key, slope);
         }
     }
 
     /// The rice of `start` and of every patch it reaches slides down to its
     /// lower neighbours until no step between patches is over `slope`·[`PATCH`]:
-    /// each move halves the excess of a step, so the volume is kept exactly.
+    /// a move brings one step down to the slope, and a patch that lost rice
+    /// has its uphill neighbours looked at again. Rice only moves between
+    /// patches, so the volume is kept.
     fn slide_from(&mut self, start: (i64, i64), slope: f64) {
+        const AROUND: [(i64, i64); 4] = [(1, 0), (-1, 0), (0, 1), (0, -1)];
         let (area, allowed) = (PATCH * PATCH, slope * PATCH);
+        let near = |k: (i64, i64), d: (i64, i64)| (k.0.saturating_add(d.0), k.1.saturating_add(d.1));
         let mut queue = VecDeque::from([start]);
         // every move lowers the heap; the bound only guards against rounding
         let mut moves = 0usize;
         while let Some(k) = queue.pop_front() {
-            for d in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
-                let n = (k.0.saturating_add(d.0), k.1.saturating_add(d.1));
+            for d in AROUND {
+                let n = near(k, d);
                 let (here, there) =
                     (self.patches.get(&k).copied().unwrap_or(0.0), self.patches.get(&n).copied().unwrap_or(0.0));
                 let excess = (here - there) / area - allowed;
-                if excess <= 1e-9 || moves > 1_000_000 {
+                if excess.is_nan() || excess <= 1e-9 || moves > 1_000_000 {
                     continue;
                 }
                 let moved = 0.5 * excess * area;
@@ -62,6 +67,7 @@ impl Table {
                 *self.patches.entry(n).or_insert(0.0) += moved;
                 moves += 1;
                 queue.push_back(n);
+                queue.extend(AROUND.map(|e| near(k, e)));
                 queue.push_back(k);
             }
         }
@@ -139,6 +145,12 @@ mod tests {
         assert!(top > 0.03 && top < 0.07, "{top}");
         let centre = t.centre().unwrap_or_default();
         assert!((centre - Vector2::new(0.01, 0.01)).norm() < 0.002, "{centre}");
+        // a heap poured next to another: the slopes between them hold too
+        let mut two = Table::new(30.0);
+        two.put(Vector2::new(0.09, 0.09), 1e-3);
+        two.put(Vector2::new(0.07, -0.01), 3e-4);
+        assert!(two.steepest() <= 30f64.to_radians().tan() + 1e-6, "{}", two.steepest());
+        assert!((two.volume() - 1.3e-3).abs() < 1e-15);
         // without a repose it stays where it fell
         let mut heap = Table::default();
         heap.put(Vector2::new(0.001, 0.001), 2e-4);

@@ -334,15 +334,17 @@ mod tests {
         assert!(tr.position.norm() < 1e-3 && tr.velocity.norm() < 1e-3, "{tr:?}");
     }
 
-    /// A 13 cm toss in 0.35 s whose true acceleration is given exactly at
-    /// 100 Hz samples (the first `onset` s after the toss starts), still
-    /// before and after: the largest position error while it moves (m).
+    /// A 13 cm toss in 0.35 s whose true acceleration is given at 100 Hz
+    /// samples (the first `onset` s after the toss starts), still before and
+    /// after: the largest position error while it moves (m).
     fn toss_error(smooth: bool, onset: f64) -> f64 {
         let (h, period, dt) = (0.13, 0.35, 0.01);
         let w = std::f64::consts::TAU / period;
+        // the scored sessions' two toss shapes (`remote::moves`, which
+        // itself reads the fusion: not imported here)
         let z = |u: f64| {
             let x = (u / period).clamp(0.0, 1.0);
-            if smooth { 64.0 * h * (x * (1.0 - x)).powi(3) } else { h * (1.0 - (w * u).cos()) / 2.0 }
+            if smooth { 64.0 * h * (x * (1.0 - x)).powi(3) } else { h * (1.0 - (w * x * period).cos()) / 2.0 }
         };
         let p = FusionParams::default();
         let mut tr = Translation::default();
@@ -366,7 +368,7 @@ mod tests {
         let onsets = [0.0, 0.002, 0.005, 0.008];
         let worst = |smooth| onsets.iter().map(|&o| toss_error(smooth, o)).fold(0.0, f64::max);
         let (cosine, smooth) = (worst(false), worst(true));
-        // a hand's toss (minimum jerk): 1.3 cm, within the 2 cm target (the
+        // a hand's smooth toss: 1.3 cm, within the 2 cm target (the
         // sample's acceleration held over the interval before it is half a
         // sample early, and the free motion's 10 s spring pulls 0.5 cm; a
         // trapezoid over the samples measured 0.7 cm)

@@ -119,8 +119,8 @@ pub enum Move {
         period: f64,
         /// Wrist flick (rad).
         flick: f64,
-        /// The hand's acceleration rises from zero (a minimum-jerk toss)
-        /// rather than starting at its peak (a cosine's).
+        /// The hand's acceleration rises from zero (a smooth toss) rather
+        /// than starting at its peak (a cosine's).
         smooth: bool,
     },
 }
@@ -223,7 +223,7 @@ impl Move {
                 Vector3::new(0.0, 0.0, toss_height(u, 0.0, height, period))
             }
             Self::Toss { height, period, smooth: true, .. } => {
-                Vector3::new(0.0, 0.0, minimum_jerk_toss_height(u, height, period))
+                Vector3::new(0.0, 0.0, smooth_toss_height(u, height, period))
             }
             _ => Vector3::zeros(),
         }
@@ -236,11 +236,10 @@ impl Move {
     }
 }
 
-/// A toss whose acceleration, velocity and position all start and end at
-/// zero (`64 h x³(1 − x)³`, `x = u/period`: the minimum-jerk path through
-/// the top, as a hand moves, Flash & Hogan 1985): +19.2 h/T² m/s² at most
-/// on the way up, −24 h/T² at the top.
-fn minimum_jerk_toss_height(u: f64, height: f64, period: f64) -> f64 {
+/// A smooth toss: position, velocity and acceleration all start and end
+/// at zero, as a hand's do (`64 h x³(1 − x)³`, `x = u/period`): +19.2 h/T²
+/// m/s² at most on the way up, −24 h/T² at the top.
+fn smooth_toss_height(u: f64, height: f64, period: f64) -> f64 {
     let x = (u / period).clamp(0.0, 1.0);
     64.0 * height * (x * (1.0 - x)).powi(3)
 }

@@ -112,8 +112,8 @@ pub enum Kind {
     /// Ten minutes of all of these in a random order, with holds, rests on
     /// the table and a lost report now and then.
     Mixed,
-    /// The tosses of [`Kind::Tosses`] made as a hand makes them: the
-    /// acceleration rises from zero (minimum jerk) instead of starting at
+    /// Tosses of [`Kind::Tosses`]'s heights and periods made as a hand
+    /// makes them: the acceleration rises from zero instead of starting at
     /// its peak. (Last: a kind's number seeds its session.)
     SmoothTosses,
 }
