@@ -1,5 +1,5 @@
 //! What a simulator step costs on a bundled recording at one grid:
-//! `cargo run --release --example step_cost -- NAME N [DT]` replays
+//! `cargo run --release --example step_cost -- NAME N [DT] [THREADS]` replays
 //! `recordings/NAME.jsonl` with `N²` heightfield cells and `N+2` field
 //! layers and prints the median and p99 of the steps with rice in the pan
 //! only and with rice in the air, the field stage's in the air, the
@@ -16,10 +16,16 @@ fn main() -> anyhow::Result<()> {
     let name = args.next().unwrap_or_else(|| "tosses".into());
     let n: usize = args.next().map_or(Ok(21), |a| a.parse())?;
     let dt: f64 = args.next().map_or(Ok(1.0 / 240.0), |a| a.parse())?;
+    let threads: usize = args.next().map_or(Ok(1), |a| a.parse())?;
+    let scene = || {
+        let mut s = grid_scene(n, dt);
+        s.params.threads = threads;
+        s
+    };
     let made = std::time::Instant::now();
-    let sim = Simulator::new(grid_scene(n, dt), 0)?;
+    let sim = Simulator::new(scene(), 0)?;
     let (new_ms, bytes) = (made.elapsed().as_secs_f64() * 1e3, sim.field().map_or(0, |f| f.heap_bytes()));
-    let r = replay_scene(&bundled(&name)?, grid_scene(n, dt))?;
+    let r = replay_scene(&bundled(&name)?, scene())?;
     let cost = StepCost::of(&r.profile);
     println!(
         "{name} {n}²: rice in the pan: median {:.1} µs; in the air: median {:.1} µs, p99 {:.1} µs",

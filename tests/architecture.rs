@@ -164,8 +164,13 @@ fn the_simulator_crate_depends_on_the_maths_crates_only() {
         .filter_map(|l| l.split(['=', '.']).next().map(str::trim).filter(|n| !n.is_empty() && !n.starts_with('#')))
         .collect();
     assert!(!deps.is_empty());
+    assert!(toml.contains("rayon = { workspace = true, optional = true }"), "rayon is optional");
     for d in &deps {
-        assert!(["nalgebra", "rand", "rand_chacha", "serde", "thiserror"].contains(d), "chahan-sim depends on {d}");
+        // rayon only behind the `parallel` feature (the flow's face pass)
+        assert!(
+            ["nalgebra", "rand", "rand_chacha", "serde", "thiserror", "rayon"].contains(d),
+            "chahan-sim depends on {d}"
+        );
     }
     for path in rust_files("sim/src") {
         let text = std::fs::read_to_string(&path).unwrap();

@@ -194,3 +194,27 @@ fn the_same_seed_and_motion_give_bit_identical_state() {
     assert_eq!(a.1, b.1);
     assert_eq!(a.2, b.2);
 }
+
+#[test]
+fn the_flow_on_two_threads_moves_the_rice_exactly_as_on_one() {
+    // 81²: enough faces for the pass to be cut over threads; a pan rocked
+    // ±40° at 1.5 Hz keeps the rice sliding from wall to wall
+    let run = |threads: usize| {
+        let mut scene = Scene { heightfield_cells: 81, field_layers: 83, ..Scene::default() };
+        scene.params.threads = threads;
+        let mut sim = Simulator::new(scene, 1).unwrap();
+        let mut fastest = 0.0f64;
+        for k in 0..240 {
+            let t = k as f64 / 240.0;
+            let info = sim.step(&tilt(40f64.to_radians() * (std::f64::consts::TAU * 1.5 * t).sin()));
+            fastest = fastest.max(info.inner.max_speed);
+        }
+        (sim.heightfield().heights().to_vec(), sim.totals(), fastest)
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one.2 > 0.1, "the rice slid: {} m/s", one.2);
+    assert_eq!(one.0.len(), two.0.len());
+    assert!(one.0.iter().zip(&two.0).all(|(a, b)| a.to_bits() == b.to_bits()), "heights differ");
+    assert_eq!(one.1, two.1);
+    assert_eq!(one.2.to_bits(), two.2.to_bits());
+}

@@ -138,6 +138,10 @@ pub struct Params {
     /// (4 mm) pushed at 1 g, 0.14–0.28 m/s at 0.5–2 g. 0.2 m/s: a toss 3 cm
     /// high spreads by 1.6 cm by its apex, one 20 cm high by 4 cm.
     pub launch_scatter: f64,
+    /// Threads the granular flow's pass over its faces may use (a grid of
+    /// at least 4000 faces, about 45² cells); the results are the same bit
+    /// for bit on any number. 1.
+    pub threads: usize,
 }
 
 /// Which model moves the rice inside the pan.
@@ -203,6 +207,7 @@ impl Default for Params {
             min_clump_volume: 0.6e-6,
             release_patch: 0.02,
             launch_scatter: 0.2,
+            threads: 1,
         }
     }
 }
@@ -222,7 +227,7 @@ pub struct ParamError {
 impl Params {
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let checks: [(&'static str, f64, bool, &'static str); 29] = [
+        let checks: [(&'static str, f64, bool, &'static str); 30] = [
             ("frame_time", self.frame_time, self.frame_time > 0.0, "> 0"),
             ("t", self.t, self.t >= 0.0, ">= 0"),
             ("t1", self.t1, self.t1 >= 0.0, ">= 0"),
@@ -272,6 +277,7 @@ impl Params {
                 (0.0..=2.0).contains(&self.launch_scatter),
                 "0 <= launch_scatter <= 2 m/s",
             ),
+            ("threads", self.threads as f64, (1..=64).contains(&self.threads), "1 to 64"),
         ];
         for (name, value, ok, range) in checks {
             if !ok || !value.is_finite() {

@@ -26,6 +26,7 @@
 //! Explicit, so a step is cut into sub-steps under a CFL bound (`|u| + √(N h)`).
 
 mod faces;
+mod pass;
 
 use nalgebra::{Vector2, Vector3};
 
@@ -302,7 +303,7 @@ impl Flow {
             // take the last bit whole rather than leave a sliver
             let sub = if left - sub < 1e-9 * dt { left } else { sub };
             info.capped |= sub > bound * (1.0 + 1e-9);
-            let moving = self.accelerate(hf, motion, sub, dt, friction);
+            let moving = self.accelerate(hf, motion, sub, dt, friction, p.threads);
             if !moving && self.at_rest {
                 // nothing moves, and nothing would start to: the rest of the step is the same
                 break;
@@ -351,7 +352,16 @@ impl Flow {
     /// at the last pass ([`Rest`]), only the faces whose margin the motion's
     /// change may have used up are evaluated: the others give zero, as a
     /// full pass would. `step` is the whole step, for the margins.
-    fn accelerate(&mut self, hf: &Heightfield, motion: &FrameMotion, dt: f64, step: f64, friction: (f64, f64)) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn accelerate(
+        &mut self,
+        hf: &Heightfield,
+        motion: &FrameMotion,
+        dt: f64,
+        step: f64,
+        friction: (f64, f64),
+        threads: usize,
+    ) -> bool {
         let (mu, mu_repose) = friction;
         // k = tan δ / tan φ: a pile on a level bed stands at the angle of repose
         let pressure = mu / mu_repose;
@@ -363,85 +373,25 @@ impl Flow {
         }
         // a pass from velocities all zero finds every face's margin
         let mut found = (self.at_rest && rest.is_none()).then(|| vec![f64::INFINITY; self.faces.len()]);
-        let (mut reach, mut evaluated) = (0.0f64, 0usize);
-        let h = &hf.heights;
-        let l = self.l;
-        let depth = |c: u32| if c == NONE { 0.0 } else { h[c as usize] };
-        let slopes = &self.slopes;
-        let cross_slope = |c: u32, axis: usize| if c == NONE { 0.0 } else { slopes[c as usize][axis] };
-        let velocity = &self.velocity;
-        let mut moving = false;
-        let mut fastest = 0.0f64;
-        for (k, face) in self.faces.iter().enumerate() {
-            if let (Some(r), Some(c)) = (rest.as_ref(), change) {
-                if r.slack[k] > c {
-                    self.next[k] = 0.0;
-                    continue;
-                }
-            }
-            if !face.kind.moves() {
-                self.next[k] = 0.0;
-                continue;
-            }
-            let (ha, hb) = (depth(face.lo), depth(face.hi));
-            if ha <= DRY && hb <= DRY {
-                self.next[k] = 0.0;
-                continue;
-            }
-            let (along, across) = (face.axis, 1 - face.axis);
-            let u = velocity[k];
-            let (mut sum, mut count) = (0.0, 0usize);
-            for &f in &face.cross {
-                if f != NONE {
-                    sum += velocity[f as usize];
-                    count += 1;
-                }
-            }
-            let w = if count > 0 { sum / count as f64 } else { 0.0 };
-            // the depth's gradient at the face, and the bed's
-            let mut depth_slope = Vector2::zeros();
-            depth_slope[along] = (hb - ha) / l;
-            depth_slope[across] = 0.5 * (cross_slope(face.lo, across) + cross_slope(face.hi, across));
-            let at = Vector3::new(face.at.x, face.at.y, face.bed + 0.25 * (ha + hb));
-            let next = if u == 0.0 && w == 0.0 {
-                // rice at rest here: no advection, no bend, no Coriolis force
-                let (next, margin) = starting(motion, face, at, depth_slope, pressure, mu, dt);
-                let slack = margin.slack(step);
-                if let Some(found) = found.as_mut() {
-                    found[k] = slack;
-                    reach = reach.max(at.norm());
-                }
-                if let (Some(r), Some(c)) = (rest.as_mut(), change) {
-                    // what it has left against the motion `rest` was found at
-                    r.slack[k] = slack - c;
-                    evaluated += 1;
-                }
-                next
-            } else {
-                if let Some(found) = found.as_mut() {
-                    found[k] = f64::NEG_INFINITY;
-                }
-                let mut vel = Vector2::zeros();
-                vel[along] = u;
-                vel[across] = w;
-                let advect = advection(velocity, face, vel, l);
-                yielding(motion, face, at, vel, depth_slope, pressure, mu, advect, dt)
-            };
-            let mut n_along = next[along];
-            // no velocity out of a dry cell (there is no rice there to carry it), none below rest
-            if (n_along > 0.0 && ha <= DRY) || (n_along < 0.0 && hb <= DRY) || n_along.abs() < REST {
-                n_along = 0.0;
-            }
-            if let FaceKind::Lip { inside_low, .. } = face.kind {
-                // nothing flows in over the lip
-                if (inside_low && n_along < 0.0) || (!inside_low && n_along > 0.0) {
-                    n_along = 0.0;
-                }
-            }
-            self.next[k] = n_along;
-            moving |= n_along != 0.0;
-            fastest = fastest.max(n_along.abs());
-        }
+        let pass = pass::Pass {
+            faces: &self.faces,
+            velocity: &self.velocity,
+            slopes: &self.slopes,
+            heights: &hf.heights,
+            l: self.l,
+            motion,
+            pressure,
+            mu,
+            dt,
+            step,
+            change,
+        };
+        let out = pass::Out {
+            next: &mut self.next,
+            found: found.as_deref_mut(),
+            slack: rest.as_mut().map(|r| &mut r.slack[..]),
+        };
+        let pass::Tally { reach, evaluated, moving, fastest } = pass.run(threads, out);
         std::mem::swap(&mut self.velocity, &mut self.next);
         self.fastest = Some(fastest);
         if moving {
@@ -458,7 +408,7 @@ impl Flow {
                 reach: 0.0,
             });
             r.heights.clear();
-            r.heights.extend_from_slice(h);
+            r.heights.extend_from_slice(&hf.heights);
             (r.motion, r.dt, r.friction, r.slack, r.reach) = (*motion, step, friction, slack, reach);
             self.rest = Some(r);
         } else if rest.is_some() && evaluated * 8 <= self.faces.len() {
