@@ -214,6 +214,11 @@ fn a_bad_repose_angle_is_refused_with_its_key() {
         let e = Simulator::new(Scene { params, ..Scene::default() }, 1).err().unwrap().to_string();
         assert!(e.contains(key) && e.contains(&format!("< {key} <=")), "{e}");
     }
+    for threads in [0, 65] {
+        let params = Params { threads, ..Params::default() };
+        let e = Simulator::new(Scene { params, ..Scene::default() }, 1).err().unwrap().to_string();
+        assert!(e.contains("threads") && e.contains("1 to 64"), "{e}");
+    }
 }
 
 proptest! {

@@ -59,6 +59,13 @@ fn skipped(why: &str) {
     let _ = std::io::stderr().lock().write_all(format!("{test}: skipped: {why}\n").as_bytes());
 }
 
+/// A fresh folder of this run for the test `name`'s frames.
+fn out_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("chahan-render-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 /// Whether an EGL device renders here; where none does, says so (and fails
 /// under `CHAHAN_REQUIRE_XVFB`).
 fn offscreen_works() -> bool {
@@ -77,7 +84,7 @@ fn a_resting_frame_and_a_frame_with_the_rice_in_the_air() {
     if !offscreen_works() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("chahan-render-{}", std::process::id()));
+    let dir = out_dir("frames");
     let frame = |t: f64| bundled_frame("tosses", t, &dir.join(format!("{t}")));
     // (the surface's rice texture has darker gaps between grains: judge
     // coverage on 2×2 block means, as the eye does from a distance)
@@ -97,7 +104,7 @@ fn the_debug_layers_draw_the_field_its_labels_and_its_box() {
         return;
     }
     let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/tosses.jsonl");
-    let dir = std::env::temp_dir().join(format!("chahan-render-layers-{}", std::process::id()));
+    let dir = out_dir("layers");
     let count = |layers| {
         let opts = RenderOptions { fps: 30.0, at: Some(2.15), width: 320, height: 240, layers, scene: None };
         let files = render_recording(&rec, &dir, &opts).unwrap();
@@ -119,8 +126,7 @@ fn render_takes_a_scene_like_replay_and_refuses_a_bad_one() {
     if !offscreen_works() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("chahan-render-scene-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = out_dir("scene");
     let rec = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/slide.jsonl");
     let render = |scene: &str| {
         let file = dir.join("scene.json");
@@ -164,7 +170,7 @@ fn the_wok_is_drawn_as_a_bowl_with_the_rice_lying_in_it() {
     if !offscreen_works() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("chahan-render-wok-{}", std::process::id()));
+    let dir = out_dir("wok");
     // after the tossing, the rice at rest in the bowl's bottom: a surface
     let rest = bundled_frame("wok", 9.5, &dir.join("rest"));
     let (sd, _, _) = stats(&rest, 320);
@@ -203,8 +209,7 @@ fn a_tilt_held_renders_the_rice_without_a_dark_speck() {
     if !offscreen_works() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("chahan-render-specks-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = out_dir("specks");
     for n in [41, 81] {
         let scene = dir.join(format!("scene-{n}.json"));
         std::fs::write(&scene, format!(r#"{{"heightfield_cells": {n}, "field_layers": {}}}"#, n + 2)).unwrap();
@@ -243,7 +248,7 @@ fn rice_that_fell_out_lies_on_the_table() {
     if !offscreen_works() {
         return;
     }
-    let dir = std::env::temp_dir().join(format!("chahan-render-table-{}", std::process::id()));
+    let dir = out_dir("table");
     // `flip` at its end: the pan is empty, all its rice on the table below
     let frame = bundled_frame("flip", 6.0, &dir);
     let rows = |from: usize, to: usize| {

@@ -162,12 +162,16 @@ fn xdotool() -> bool {
     found
 }
 
+/// Xvfb and xdotool both, for a test that drives the window as a user
+/// does (`None`, with the skip said, without them unless required).
+fn driven_display() -> Option<PathBuf> {
+    let xvfb = xvfb_run()?;
+    xdotool().then_some(xvfb)
+}
+
 #[test]
 fn the_mouse_tilts_the_emulated_pan_and_keys_toss_it_and_turn_it_over() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     let rec = tmp("driven.jsonl");
     // a user: a toss (T), a drag to the right held 1.5 s, then turning the pan over (F)
     let script = format!(
@@ -198,10 +202,7 @@ fn the_mouse_tilts_the_emulated_pan_and_keys_toss_it_and_turn_it_over() {
 
 #[test]
 fn the_mouse_orbits_the_camera_and_a_key_shows_a_debug_layer() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     let shoot = |name: &str, user: &str| {
         let shot = tmp(name);
         let script = format!(
@@ -275,10 +276,7 @@ fn simulated_s(o: &Output) -> f64 {
 
 #[test]
 fn a_click_on_the_panels_pause_button_stops_the_replay() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     let run = |user: &str| {
         let shot = tmp("paused.png");
         let script = format!(
@@ -312,10 +310,7 @@ fn end_volume(o: &Output, name: &str) -> f64 {
 
 #[test]
 fn a_click_on_refill_fills_the_emptied_pan_in_live_play() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     // the pan turned over (F) and back: its rice spilled; then perhaps Refill
     let run = |user: &str| {
         let script = format!(
@@ -374,10 +369,7 @@ fn session(xvfb: &Path, dir: &Path, program: &str, after: f64, user: &str) -> Ou
 
 #[test]
 fn choosing_the_wok_in_the_panel_rebuilds_the_live_pan_at_once_and_ends_the_recording() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     let dir = tmp("wok-recordings");
     std::fs::create_dir_all(&dir).unwrap();
     let shoot = |name: &str, user: &str| {
@@ -401,10 +393,7 @@ fn choosing_the_wok_in_the_panel_rebuilds_the_live_pan_at_once_and_ends_the_reco
 
 #[test]
 fn a_new_scene_in_a_replay_restarts_it_with_that_scene() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     let shot = tmp("replay-wok.png");
     let program =
         format!("{BIN} replay recordings/tosses.jsonl --screenshot {} --screenshot-after 4.5", shot.display());
@@ -441,10 +430,7 @@ fn the_panel_plots_the_last_seconds() {
 
 #[test]
 fn a_recording_started_and_stopped_from_the_panel_replays() {
-    let Some(xvfb) = xvfb_run() else { return };
-    if !xdotool() {
-        return;
-    }
+    let Some(xvfb) = driven_display() else { return };
     // in a folder of its own: the recordings get the panel's default names there
     let dir = tmp("panel-recordings");
     let _ = std::fs::remove_dir_all(&dir);
