@@ -279,7 +279,7 @@ fn a_toss_spreads_in_height_as_it_flies_and_lands_where_it_comes_down() {
         // as a Coulomb block: v²/(2 g tan δ)
         let (centroid, meets) = (sim.heightfield().centroid().unwrap(), toss.meets_pan.unwrap());
         assert!(meets.x > 0.02, "the parabola meets the pan {meets:?} from its centre");
-        let slide = side * side / (2.0 * GRAVITY * sim.scene().params.bed_friction_deg.to_radians().tan());
+        let slide = side * side / (2.0 * GRAVITY * sim.scene().bed_friction_deg().to_radians().tan());
         let on = centroid - meets;
         assert!(
             on.x >= -0.01 && on.x <= slide + 0.01 && on.y.abs() < 0.01,

@@ -209,7 +209,7 @@ fn a_bad_repose_angle_is_refused_with_its_key() {
     assert!(e.contains("repose_deg") && e.contains("0 < repose_deg < 90"), "{e}");
     for (params, key) in [
         (Params { release_patch: -0.01, ..Params::default() }, "release_patch"),
-        (Params { bed_friction_deg: 31.0, ..Params::default() }, "bed_friction_deg"),
+        (Params { bed_friction_deg: Some(31.0), ..Params::default() }, "bed_friction_deg"),
     ] {
         let e = Simulator::new(Scene { params, ..Scene::default() }, 1).err().unwrap().to_string();
         assert!(e.contains(key) && e.contains(&format!("< {key} <=")), "{e}");

@@ -64,7 +64,7 @@ const GOLDEN: [(&str, f64, f64, u64, u64); 8] = [
     // the report's spill against the step, the README's open points)
     ("chef", 359.4, 840.6, 52, 600),
     // the chef's toss in Ko & Hu's wok (the header's scene), at the default 21²
-    ("wok", 1123.4, 76.6, 53, 20),
+    ("wok", 1157.4, 42.6, 39, 20),
 ];
 
 /// FNV-1a (64 bit) and length of each recording's full trace under

@@ -230,7 +230,7 @@ fn grids_of_three_and_eighty_one() {
 fn parameter_extremes() {
     let cases: Vec<(&str, Params)> = vec![
         ("no friction", Params { mu: 0.0, mu_kinetic: 0.0, ..Params::default() }),
-        ("huge friction", Params { mu: 1e6, mu_kinetic: 1e6, bed_friction_deg: 30.0, ..Params::default() }),
+        ("huge friction", Params { mu: 1e6, mu_kinetic: 1e6, bed_friction_deg: Some(30.0), ..Params::default() }),
         ("beta 0", Params { beta: 0.0, ..Params::default() }),
         ("beta 4", Params { beta: 4.0, ..Params::default() }),
         ("tiny gamma", Params { gamma: 1e-9, ..Params::default() }),

@@ -55,7 +55,7 @@ pub use counters::StageTimes;
 pub use invariants::Violation;
 pub use outputs::{AirRice, ConversionCounts, Landed, StepInfo, Totals};
 pub use pan::{GRAVITY, Pan, PanPose};
-pub use params::{Model, ParamError, Params};
+pub use params::{Model, ParamError, Params, WOK_BED_FRICTION_DEG};
 #[cfg(feature = "render")]
 pub use render::Snapshot;
 pub use scene::{KO_HU_WOK, PanShape, PanSpec, Regions, Scene, SceneError};

@@ -104,12 +104,11 @@ pub struct Params {
     pub repose_deg: f64,
     /// The bed's friction angle δ (degrees): a layer of rice at rest on the
     /// pan's bottom starts to slide once the bottom tilts past it (the flow's
-    /// Coulomb friction, `μ = tan δ`). Default 30, the angle of repose: the
-    /// earth pressure is then hydrostatic (`k = tan δ / tan φ = 1`) and rice at
-    /// rest never stands steeper than φ against the force. Below φ (oiled
-    /// steel, about 15–21°) the layer slides sooner, but on a tilted bottom the
-    /// flow's rest states may stand a few degrees steeper than φ. At most φ.
-    pub bed_friction_deg: f64,
+    /// Coulomb friction, `μ = tan δ`); at most φ. Unset: the pan's, see
+    /// [`Params::bed_friction_in`]: in a wok [`WOK_BED_FRICTION_DEG`], in a
+    /// flat pan φ (the earth pressure is then hydrostatic, `k = tan δ / tan φ
+    /// = 1`).
+    pub bed_friction_deg: Option<f64>,
     /// The size of one grain (m): a head of rice above a rim lower than this
     /// falls over at once instead of draining as over a weir (default: 0.003).
     pub grain: f64,
@@ -201,7 +200,7 @@ impl Default for Params {
             dust_fraction: 1e-4,
             floor_z: None,
             repose_deg: 30.0,
-            bed_friction_deg: 30.0,
+            bed_friction_deg: None,
             grain: 0.003,
             spill_speed: 0.3,
             min_clump_volume: 0.6e-6,
@@ -224,7 +223,20 @@ pub struct ParamError {
     pub range: &'static str,
 }
 
+/// The bed's friction angle δ (degrees) in a wok unless a scene sets it:
+/// 21°, rice on a smooth surface (a static friction of 0.38, broken rice on
+/// acrylic), as on a wok's seasoned steel.
+pub const WOK_BED_FRICTION_DEG: f64 = 21.0;
+
 impl Params {
+    /// The bed's friction angle δ (degrees) in a wok (`bowl`) or a flat pan:
+    /// [`Params::bed_friction_deg`] if set, else [`WOK_BED_FRICTION_DEG`] in
+    /// a wok and φ in a flat pan, never above φ.
+    pub fn bed_friction_in(&self, bowl: bool) -> f64 {
+        let pan = if bowl { WOK_BED_FRICTION_DEG.min(self.repose_deg) } else { self.repose_deg };
+        self.bed_friction_deg.unwrap_or(pan)
+    }
+
     /// Checks every documented range.
     pub fn validate(&self) -> Result<(), ParamError> {
         let checks: [(&'static str, f64, bool, &'static str); 30] = [
@@ -259,8 +271,8 @@ impl Params {
             ("grain", self.grain, self.grain > 0.0 && self.grain <= 0.05, "0 < grain <= 0.05 m"),
             (
                 "bed_friction_deg",
-                self.bed_friction_deg,
-                self.bed_friction_deg > 0.0 && self.bed_friction_deg <= self.repose_deg,
+                self.bed_friction_deg.unwrap_or(self.repose_deg),
+                self.bed_friction_deg.is_none_or(|d| d > 0.0 && d <= self.repose_deg),
                 "0 < bed_friction_deg <= repose_deg",
             ),
             ("spill_speed", self.spill_speed, (0.0..=10.0).contains(&self.spill_speed), "0 to 10 m/s"),

@@ -129,6 +129,12 @@ pub enum SceneError {
 }
 
 impl Scene {
+    /// The bed's friction angle δ (degrees) in this scene's pan
+    /// ([`Params::bed_friction_in`]).
+    pub fn bed_friction_deg(&self) -> f64 {
+        self.params.bed_friction_in(self.pan.shape == PanShape::Wok)
+    }
+
     /// The table's height (m, world): `floor_z` if set, else the model's.
     pub fn floor_z(&self) -> f64 {
         self.params.floor_z.unwrap_or(self.model.floor_z())

@@ -81,7 +81,7 @@ impl Setup {
         }
         scene.model = self.model;
         scene.params.repose_deg = self.repose_deg;
-        scene.params.bed_friction_deg = base.params.bed_friction_deg.min(self.repose_deg);
+        scene.params.bed_friction_deg = base.params.bed_friction_deg.map(|d| d.min(self.repose_deg));
         scene.dt = self.dt;
         scene.validate()?;
         Ok(scene)
@@ -285,7 +285,12 @@ mod tests {
             "a flat pan's polygon is not a wok's"
         );
         assert_eq!((wok.heightfield_cells, wok.field_layers), (41, 43));
-        assert_eq!((wok.params.repose_deg, wok.params.bed_friction_deg), (20.0, 20.0));
+        // the wok's own bed friction (21°), at most the angle of repose
+        assert_eq!((wok.params.repose_deg, wok.bed_friction_deg()), (20.0, 20.0));
+        let mut oiled = base.clone();
+        oiled.params.bed_friction_deg = Some(25.0);
+        let oiled = Setup { repose_deg: 22.0, ..setup }.apply(&oiled).unwrap();
+        assert_eq!(oiled.params.bed_friction_deg, Some(22.0), "a scene's own δ, held at most φ");
         assert_eq!(Setup::of(&wok), setup);
         let flat = Setup { pan: PanShape::Flat, ..setup }.apply(&base).unwrap();
         assert!(flat.pan.polygon.is_some(), "the pan of the scene's own shape is kept");

@@ -73,6 +73,18 @@ pub struct Face {
     pub behind: [u32; 2],
 }
 
+impl Face {
+    /// Sets the gradient of the plane the rice slides on here, and what
+    /// follows from it (`s2`, `one_s2`, `root`, `normal`).
+    pub fn set_gradient(&mut self, slope: Vector2<f64>) {
+        let s2 = slope.norm_squared();
+        let root = (1.0 + s2).sqrt();
+        self.bed_gradient = slope;
+        (self.s2, self.one_s2, self.root) = (s2, 1.0 + s2, root);
+        self.normal = Vector3::new(-slope.x, -slope.y, 1.0) / root;
+    }
+}
+
 /// The faces of `hf`'s cells in `pan` that touch a cell over the bottom,
 /// and per cell its faces (−x, +x, −y, +y).
 pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
@@ -114,10 +126,7 @@ pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
                 };
                 id[axis][a * (n + 1) + b] = faces.len() as u32;
                 place.push((a as isize, b as isize));
-                let slope = pan.bed_gradient(at);
-                let s2 = slope.norm_squared();
-                let root = (1.0 + s2).sqrt();
-                faces.push(Face {
+                let mut face = Face {
                     index: faces.len() as u32,
                     axis,
                     lo,
@@ -125,17 +134,19 @@ pub fn build(pan: &Pan, hf: &Heightfield) -> (Vec<Face>, Vec<[u32; 4]>) {
                     kind,
                     at,
                     bed: pan.bed(at),
-                    bed_gradient: slope,
+                    bed_gradient: Vector2::zeros(),
                     hessian: pan.bed_hessian(at),
-                    s2,
-                    one_s2: 1.0 + s2,
-                    root,
-                    normal: Vector3::new(-slope.x, -slope.y, 1.0) / root,
+                    s2: 0.0,
+                    one_s2: 1.0,
+                    root: 1.0,
+                    normal: Vector3::z(),
                     cross: [NONE; 4],
                     along: [NONE; 2],
                     side: [NONE; 2],
                     behind: [NONE; 2],
-                });
+                };
+                face.set_gradient(pan.bed_gradient(at));
+                faces.push(face);
             }
         }
     }

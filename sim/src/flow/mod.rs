@@ -14,7 +14,10 @@
 //! - the horizontal acceleration `F_t,xy − c ∇b/√(1+|∇b|²) − k N ∇h/(1+|∇b|²)`,
 //!   `F_t` the part of `F` along the bed, the last term the earth pressure of
 //!   the depth `h` with `k = tan δ / tan φ`, so that a pile at rest stands at
-//!   the angle of repose φ;
+//!   the angle of repose φ; on a bed weaker than the rice (δ < φ), where
+//!   the surface stands steeper than φ the rice also fails within itself,
+//!   sliding down its surface against the friction `tan φ`, so no rest
+//!   state on a sloping bed stands steeper than φ;
 //! - Coulomb friction at the bed, `μ = tan δ` (the bed's friction angle),
 //!   taking up to `μ N dt` of the speed along the bed and never reversing it:
 //!   a layer at rest on a slope below δ stays exactly, one on a slope
@@ -33,6 +36,7 @@ use nalgebra::{Vector2, Vector3};
 use crate::heightfield::Heightfield;
 use crate::pan::Pan;
 use crate::params::Params;
+use crate::repose::SlopeLimits;
 use faces::{Face, FaceKind, NONE, build};
 
 /// Depths at or below this (m) count as dry: no velocity is kept there.
@@ -106,6 +110,8 @@ pub struct Flow {
     /// Per cell, its faces: −x, +x, −y, +y (`NONE` where there is none).
     cell_faces: Vec<[u32; 4]>,
     l: f64,
+    /// Whether the bed is a wok's bowl (its friction, [`Params::bed_friction_in`]).
+    bowl: bool,
     /// Scratch: the next velocities, the volumes through the faces, per-cell outflow.
     next: Vec<f64>,
     moved: Vec<f64>,
@@ -211,6 +217,7 @@ impl Flow {
             velocity: vec![0.0; count],
             cell_faces,
             l: hf.l,
+            bowl: pan.bowl().is_some(),
             next: vec![0.0; count],
             moved: vec![0.0; count],
             out: vec![0.0; hf.heights.len()],
@@ -294,7 +301,7 @@ impl Flow {
             self.stop();
             return (info, Vec::new(), 0.0);
         }
-        let friction = (p.bed_friction_deg.to_radians().tan(), p.repose_deg.to_radians().tan());
+        let friction = (p.bed_friction_in(self.bowl).to_radians().tan(), p.repose_deg.to_radians().tan());
         let mut left = dt;
         let mut moved = false;
         while left > 0.0 {
@@ -373,15 +380,22 @@ impl Flow {
         }
         // a pass from velocities all zero finds every face's margin
         let mut found = (self.at_rest && rest.is_none()).then(|| vec![f64::INFINITY; self.faces.len()]);
+        // a bed weaker than the rice: where the rice fails within itself
+        let failing = (mu < mu_repose)
+            .then(|| SlopeLimits::new(motion.force, mu_repose.atan(), self.l))
+            .flatten()
+            .map(|lim| pass::Failing { rise: [lim.rise[0], lim.rise[1]], mu: mu_repose });
         let pass = pass::Pass {
             faces: &self.faces,
             velocity: &self.velocity,
             slopes: &self.slopes,
             heights: &hf.heights,
+            beds: &hf.bed,
             l: self.l,
             motion,
             pressure,
             mu,
+            failing,
             dt,
             step,
             change,

@@ -13,22 +13,42 @@ use super::{DRY, FrameMotion, REST, advection, starting, yielding};
 /// handing work to a thread costs more than the faces (81² has about 13 000).
 pub(super) const THREADED_FACES: usize = 4000;
 
+/// Rice sliding on the bed slower than this (m/s) may still fail within
+/// itself ([`Pass::within`]): a creeping layer, a grain moving its size in
+/// a third of a second.
+const CREEP: f64 = 0.01;
+
 /// What a pass reads: the state at the sub-step's start and the settings.
 pub(super) struct Pass<'a> {
     pub faces: &'a [Face],
     pub velocity: &'a [f64],
     pub slopes: &'a [[f64; 2]],
     pub heights: &'a [f64],
+    /// Per cell, the bed under its centre (m).
+    pub beds: &'a [f64],
     pub l: f64,
     pub motion: &'a FrameMotion,
     /// Earth pressure `k` and bed friction `μ`.
     pub pressure: f64,
     pub mu: f64,
+    /// With a bed weaker than the rice (δ < φ): where it fails within
+    /// itself ([`Pass::within`]).
+    pub failing: Option<Failing>,
     /// The sub-step and the whole step (for the margins at rest).
     pub dt: f64,
     pub step: f64,
     /// How much the force changed since the bed was found at rest, when it was.
     pub change: Option<f64>,
+}
+
+/// The rice's own strength, for a bed weaker than it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Failing {
+    /// The rise of the surface (m) allowed from a cell to its neighbour along
+    /// +x and +y under the force, past which it stands steeper than φ.
+    pub rise: [(f64, f64); 2],
+    /// `tan φ`: the friction within the rice.
+    pub mu: f64,
 }
 
 /// What a pass writes for a range of faces: the next velocities, and (when
@@ -154,10 +174,21 @@ impl Pass<'_> {
         depth_slope[along] = (hb - ha) / self.l;
         depth_slope[across] = 0.5 * (cross_slope(face.lo, across) + cross_slope(face.hi, across));
         let at = Vector3::new(face.at.x, face.at.y, face.bed + 0.25 * (ha + hb));
+        let k = self.pressure;
         let next = if u == 0.0 && w == 0.0 {
             // rice at rest here: no advection, no bend, no Coriolis force
-            let (next, margin) = starting(self.motion, face, at, depth_slope, self.pressure, self.mu, self.dt);
-            let left = margin.slack(self.step);
+            let (mut next, margin) = starting(self.motion, face, at, depth_slope, k, self.mu, self.dt);
+            let mut left = margin.slack(self.step);
+            let keeps = found.is_some() || (slack.is_some() && self.change.is_some());
+            let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
+            if let Some((plane, mu)) = self.within(face, ha, hb, depth_slope).filter(|_| keeps || fails) {
+                // it stays only while neither the bed nor the rice within gives
+                let (inner, margin) = starting(self.motion, &plane, at, Vector2::zeros(), 0.0, mu, self.dt);
+                left = left.min(margin.slack(self.step));
+                if fails && inner[along].abs() > next[along].abs() {
+                    next = inner;
+                }
+            }
             if let Some(f) = found {
                 *f = left;
                 t.reach = t.reach.max(at.norm());
@@ -176,7 +207,16 @@ impl Pass<'_> {
             vel[along] = u;
             vel[across] = w;
             let advect = advection(self.velocity, face, vel, self.l);
-            yielding(self.motion, face, at, vel, depth_slope, self.pressure, self.mu, advect, self.dt)
+            let next = yielding(self.motion, face, at, vel, depth_slope, k, self.mu, advect, self.dt);
+            // the bed holds it (or all but), but the rice within may not
+            let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
+            match self.within(face, ha, hb, depth_slope).filter(|_| fails) {
+                Some((plane, mu)) => {
+                    let inner = yielding(self.motion, &plane, at, vel, Vector2::zeros(), 0.0, mu, advect, self.dt);
+                    if inner[along].abs() > next[along].abs() { inner } else { next }
+                }
+                None => next,
+            }
         };
         let mut n_along = next[along];
         // no velocity out of a dry cell (there is no rice there to carry it), none below rest
@@ -190,5 +230,42 @@ impl Pass<'_> {
             }
         }
         n_along
+    }
+
+    /// With a bed weaker than the rice ([`Pass::failing`]), the face with
+    /// the free surface in place of the bed (no curvature): the plane along
+    /// which the rice fails within itself, and the rice's friction `tan φ`
+    /// on it; no earth pressure (the depth's gradient is in the surface). A
+    /// layer held by a bed of friction δ < φ with `k = tan δ / tan φ` could
+    /// stand steeper than φ on a sloping bed (up to `tan θ (1/k − 1)` on a
+    /// bed at θ); where its surface does, it slides down the surface as a
+    /// layer on a slope steeper than φ, and comes to rest at φ. It does so
+    /// where the bed holds it or all but ([`CREEP`]); a layer sliding on its
+    /// bed faster keeps the bed's friction.
+    fn within(&self, face: &Face, ha: f64, hb: f64, depth_slope: Vector2<f64>) -> Option<(Face, f64)> {
+        let mu = self.failing?.mu;
+        if face.lo == NONE || face.hi == NONE {
+            return None;
+        }
+        let mut plane = face.clone();
+        let mut surface = face.bed_gradient + depth_slope;
+        let (lo, hi) = (face.lo as usize, face.hi as usize);
+        surface[face.axis] = ((self.beds[hi] + hb) - (self.beds[lo] + ha)) / self.l;
+        plane.set_gradient(surface);
+        plane.hessian = nalgebra::Matrix2::zeros();
+        Some((plane, mu))
+    }
+
+    /// Whether the surface across `face` stands steeper than φ against the
+    /// force ([`Failing::rise`]), with rice in its higher cell to fall.
+    fn steeper(&self, face: &Face, ha: f64, hb: f64) -> bool {
+        let Some(f) = self.failing else { return false };
+        if face.lo == NONE || face.hi == NONE {
+            return false;
+        }
+        let (lo, hi) = (face.lo as usize, face.hi as usize);
+        let (lowest, highest) = f.rise[face.axis];
+        let rise = (self.beds[hi] + hb) - (self.beds[lo] + ha);
+        (rise > highest && hb > DRY) || (rise < lowest && ha > DRY)
     }
 }

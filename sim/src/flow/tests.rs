@@ -46,7 +46,7 @@ fn middle_velocity(flow: &Flow, hf: &Heightfield, half: f64) -> f64 {
 
 /// The bed's friction coefficient `tan δ` of the default parameters.
 fn bed_mu() -> f64 {
-    Params::default().bed_friction_deg.to_radians().tan()
+    Params::default().bed_friction_in(false).to_radians().tan()
 }
 
 #[test]
@@ -55,7 +55,7 @@ fn a_layer_on_a_slope_below_the_bed_s_friction_angle_stays_exactly_where_it_is()
     hf.fill_flat(0.01);
     let before = hf.heights.clone();
     let mut flow = Flow::new(&pan, &hf);
-    let just_below = Params::default().bed_friction_deg - 0.5;
+    let just_below = Params::default().bed_friction_in(false) - 0.5;
     run(&mut flow, &mut hf, &tilted(just_below.to_radians()), 1.0, 1.0 / 240.0);
     assert_eq!(hf.heights, before);
     assert!(flow.velocity.iter().all(|&v| v == 0.0));
@@ -125,6 +125,40 @@ fn a_column_collapses_and_comes_to_rest_within_the_angle_of_repose() {
         // as a quasi-static pile, (3V tan²φ/π)^(1/3) ≈ 4.1 cm high
         let top = hf.heights.iter().copied().fold(0.0, f64::max);
         assert!((0.005..0.041).contains(&top), "{n}²: top {top} m");
+    }
+}
+
+#[test]
+fn on_a_bed_weaker_than_the_rice_a_slope_steeper_than_repose_fails_within_it() {
+    // δ = 15° < φ = 30°, the bottom tilted 10° (below δ: a layer stays), rice
+    // against the low wall in a ramp rising 42° in the pan, 32° against the
+    // force: the bed holds every face of it (the earth pressure tan δ / tan φ
+    // pushes it uphill less than tan δ), but the rice within fails, and the
+    // ramp comes to rest at φ
+    let p = Params { bed_friction_deg: Some(15.0), ..Params::default() };
+    let slope = tilted(10f64.to_radians());
+    for n in [21, 41] {
+        let (pan, mut hf) = square(0.4, n);
+        for &c in hf.inside_cells().to_vec().iter() {
+            hf.heights[c] = ((hf.centres[c].x - 0.1) * 42f64.to_radians().tan()).max(0.0);
+        }
+        hf.volume = hf.height_volume();
+        let (volume, before) = (hf.volume, hf.centroid().unwrap());
+        let lim = crate::repose::SlopeLimits::new(slope.force, 30f64.to_radians(), hf.l).unwrap();
+        let repose = crate::repose::Repose::new(&hf);
+        assert!(repose.largest_excess(&hf.heights, &hf.bed, &lim) > 0.02 * hf.l);
+        let mut flow = Flow::new(&pan, &hf);
+        let dt = 1.0 / 240.0;
+        for _ in 0..(3.0 / dt) as usize {
+            flow.step(&mut hf, &slope, dt, &p);
+        }
+        assert!(flow.at_rest, "{n}²: still moving");
+        assert!((hf.height_volume() - volume).abs() < 1e-12 * volume);
+        let excess = repose.largest_excess(&hf.heights, &hf.bed, &lim);
+        // within a twentieth of a cell's rise at φ
+        assert!(excess < 0.05 * hf.l * 30f64.to_radians().tan(), "{n}²: {excess} m over");
+        // the rice moved uphill, down its own surface
+        assert!(hf.centroid().unwrap().x < before.x - 5e-4, "{n}²: {:?} from {before:?}", hf.centroid());
     }
 }
 
