@@ -181,7 +181,7 @@ impl Pass<'_> {
             let mut left = margin.slack(self.step);
             let keeps = found.is_some() || (slack.is_some() && self.change.is_some());
             let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
-            if let Some((plane, mu)) = self.within(face, ha, hb, depth_slope).filter(|_| keeps || fails) {
+            if let Some((plane, mu)) = (keeps || fails).then(|| self.within(face, ha, hb, depth_slope)).flatten() {
                 // it stays only while neither the bed nor the rice within gives
                 let (inner, margin) = starting(self.motion, &plane, at, Vector2::zeros(), 0.0, mu, self.dt);
                 left = left.min(margin.slack(self.step));
@@ -210,7 +210,7 @@ impl Pass<'_> {
             let next = yielding(self.motion, face, at, vel, depth_slope, k, self.mu, advect, self.dt);
             // the bed holds it (or all but), but the rice within may not
             let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
-            match self.within(face, ha, hb, depth_slope).filter(|_| fails) {
+            match fails.then(|| self.within(face, ha, hb, depth_slope)).flatten() {
                 Some((plane, mu)) => {
                     let inner = yielding(self.motion, &plane, at, vel, Vector2::zeros(), 0.0, mu, advect, self.dt);
                     if inner[along].abs() > next[along].abs() { inner } else { next }
