@@ -40,6 +40,8 @@ fn the_chefs_toss_throws_the_rice_5_cm_up_and_keeps_it_in_the_wok() {
         assert!(f.cycles.len() >= 14 && f.cycles.iter().all(|c| c.0 >= 0.66 * f.rise_median), "{:?}", f.cycles);
         assert!(f.spilled <= 0.02, "spilled {}", f.spilled);
         assert!(f.spread_growth.is_some_and(|s| s >= 1.5), "{:?}", f.spread_growth);
+        // the group lands where its parabola comes down (a 9.5 mm and a 4.7 mm cell)
+        assert!(f.landing_offset.is_some_and(|o| o <= 0.03), "{:?}", f.landing_offset);
         assert!(f.airborne > 0.2 && f.airborne < 0.8, "{}", f.airborne);
     }
 }

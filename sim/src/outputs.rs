@@ -66,6 +66,9 @@ pub struct StepInfo {
     /// The rice that landed in the pan this step, from the field, from
     /// particles or as the field's last dust.
     pub landed: Landed,
+    /// The part of [`StepInfo::landed`] that came down from the field (the
+    /// group in the air), dust aside.
+    pub landed_from_field: Landed,
     /// Rice that had landed and was thrown up again this step as particles
     /// while a larger group held the field (granular model).
     pub rethrown: Landed,

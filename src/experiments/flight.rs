@@ -103,6 +103,8 @@ pub struct Toss {
     /// The rice that landed in the pan since the throw (less what landed and
     /// was thrown up again; it may hold particles of an earlier toss).
     pub landed: crate::sim::Landed,
+    /// Of it, what came down from the field: the thrown group itself.
+    pub group_landed: crate::sim::Landed,
 }
 
 impl Toss {
@@ -117,10 +119,13 @@ impl Toss {
         (self.launch_spread > 0.0).then(|| s / self.launch_spread)
     }
 
-    /// Distance (m) from the landed rice's centroid to where the centroid's
-    /// parabola meets the pan, once at least half the thrown rice landed.
+    /// Distance (m) from the centroid of the thrown group's rice that came
+    /// down from the field to where the group's parabola meets the pan, once
+    /// at least half of it did (not the rice that landed as particles: in a
+    /// wok most of a toss leaves over the lip after the throw and lands
+    /// elsewhere, each particle where its own parabola comes down).
     pub fn landing_offset(&self) -> Option<f64> {
-        let at = self.landed.centroid().filter(|_| self.landed.volume >= 0.5 * self.thrown)?;
+        let at = self.group_landed.centroid().filter(|_| self.group_landed.volume >= 0.5 * self.thrown)?;
         Some((at - self.meets_pan?).norm())
     }
 
@@ -138,6 +143,9 @@ impl Toss {
         let (landed, again) = (sim.last_step().landed, sim.last_step().rethrown);
         self.landed.volume += landed.volume - again.volume;
         self.landed.moment += landed.moment - again.moment;
+        let group = sim.last_step().landed_from_field;
+        self.group_landed.volume += group.volume;
+        self.group_landed.moment += group.moment;
         let Some(air) = sim.air_rice(self.after_id).filter(|a| a.volume >= 0.9 * self.thrown) else { return };
         if self.apex.is_none_or(|(_, z, _)| air.centroid.z > z) {
             self.apex = Some((sim.time(), air.centroid.z, air.vertical_spread));
@@ -177,6 +185,7 @@ impl TossLog {
                     apex: None,
                     meets_pan: None,
                     landed: Default::default(),
+                    group_landed: Default::default(),
                 });
             }
             return;

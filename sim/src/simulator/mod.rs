@@ -161,7 +161,8 @@ impl Simulator {
         self.traced(|s| {
             info.emitted = s.emit_from_regions(&pose);
             if force.z <= 0.0 && !s.rising() {
-                s.land(&mut info.landed);
+                s.land(&mut info.landed_from_field);
+                info.landed = info.landed_from_field;
             }
             s.flush_dust(force, &pose, &mut info.landed);
         });
