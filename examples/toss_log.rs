@@ -1,6 +1,7 @@
 //! Every toss of a bundled recording, as the report's flight table scores
 //! it: `cargo run --release --example toss_log -- NAME [N] [DT] [SCATTER]` prints per
-//! throw its volume, height, spread at launch and apex, and landing offset.
+//! throw its volume, height, spread at launch and apex, what landed (and of the
+//! group itself), and the group's landing offset.
 
 use chahan::experiments::{TossLog, bundled, grid_scene, replay_observed};
 
@@ -23,7 +24,7 @@ fn main() -> anyhow::Result<()> {
     for t in &log.tosses {
         let apex = t.apex.map_or("-".into(), |(at, z, s)| format!("{:.3} s z {:.3} spread {:.2} cm", at, z, s * 100.0));
         println!(
-            "t {:.3} thrown {:.0} cm³ rise {:.1} cm spread {:.2} cm apex {} growth {} landed {:.0} cm³ offset {}",
+            "t {:.3} thrown {:.0} cm³ rise {:.1} cm spread {:.2} cm apex {} growth {} landed {:.0} cm³ (from the group {:.0} cm³) offset {}",
             t.launch_t,
             t.thrown * 1e6,
             t.rise() * 100.0,
@@ -31,6 +32,7 @@ fn main() -> anyhow::Result<()> {
             apex,
             t.spread_growth().map_or("-".into(), |g| format!("{g:.2}")),
             t.landed.volume * 1e6,
+            t.group_landed.volume * 1e6,
             t.landing_offset().map_or("-".into(), |o| format!("{:.1} cm", o * 100.0)),
         );
     }

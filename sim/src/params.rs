@@ -234,7 +234,7 @@ impl Params {
     /// a wok and φ in a flat pan, never above φ.
     pub fn bed_friction_in(&self, bowl: bool) -> f64 {
         let pan = if bowl { WOK_BED_FRICTION_DEG.min(self.repose_deg) } else { self.repose_deg };
-        self.bed_friction_deg.unwrap_or(pan)
+        self.bed_friction_deg.map_or(pan, |d| d.min(self.repose_deg))
     }
 
     /// Checks every documented range.

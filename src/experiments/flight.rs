@@ -103,7 +103,8 @@ pub struct Toss {
     /// The rice that landed in the pan since the throw (less what landed and
     /// was thrown up again; it may hold particles of an earlier toss).
     pub landed: crate::sim::Landed,
-    /// Of it, what came down from the field: the thrown group itself.
+    /// What came down from the field since the throw: the thrown group
+    /// itself (what of it was thrown up again is not taken off).
     pub group_landed: crate::sim::Landed,
 }
 
@@ -215,7 +216,8 @@ pub struct FlightFigures {
     pub tosses: usize,
     /// Vertical spread at the apex over at the throw: median and smallest.
     pub spread_growth: Option<(f64, f64)>,
-    /// Landed centroid to where the centroid's parabola meets the pan (m): median and largest.
+    /// From the centroid of the thrown group's rice that came down from the
+    /// field to where its parabola meets the pan (m): median and largest.
     pub landing_offset_m: Option<(f64, f64)>,
     /// Per step (s): particles made per simulated second.
     pub particles_per_s: Vec<(f64, f64)>,

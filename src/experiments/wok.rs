@@ -37,8 +37,9 @@ pub struct TossFigures {
     /// Median over the tosses that threw a tenth of the rice or more: the
     /// spread in height at the apex over that at launch.
     pub spread_growth: Option<f64>,
-    /// Median over the same tosses: how far (m) the landed rice lies from
-    /// where its centroid's parabola meets the wok.
+    /// Median over the same tosses: how far (m) the thrown group's rice
+    /// that came down from the field lies from where its centroid's
+    /// parabola meets the wok.
     pub landing_offset: Option<f64>,
 }
 

@@ -294,8 +294,12 @@ mod tests {
         assert_eq!(Setup::of(&wok), setup);
         let flat = Setup { pan: PanShape::Flat, ..setup }.apply(&base).unwrap();
         assert!(flat.pan.polygon.is_some(), "the pan of the scene's own shape is kept");
-        let steep = Setup { repose_deg: 45.0, ..setup }.apply(&base).unwrap();
-        assert_eq!(steep.params.bed_friction_deg, base.params.bed_friction_deg);
+        let mut set = base.clone();
+        set.params.bed_friction_deg = Some(30.0);
+        let steep = Setup { repose_deg: 45.0, ..setup }.apply(&set).unwrap();
+        assert_eq!(steep.params.bed_friction_deg, Some(30.0), "a scene's own δ below φ is kept");
+        let unset = Setup { repose_deg: 45.0, ..setup }.apply(&base).unwrap();
+        assert_eq!(unset.params.bed_friction_deg, None, "an unset δ stays the pan's");
         let e = Setup { grid: 0, ..setup }.apply(&base).unwrap_err();
         assert!(matches!(e, SceneError::Range { key: "heightfield_cells", .. }), "{e}");
     }

@@ -17,7 +17,8 @@
 //!   the angle of repose φ; on a bed weaker than the rice (δ < φ), where
 //!   the surface stands steeper than φ the rice also fails within itself,
 //!   sliding down its surface against the friction `tan φ`, so no rest
-//!   state on a sloping bed stands steeper than φ;
+//!   state on a sloping bed stands steeper than φ between neighbours along
+//!   the axes (the force's pan-frame part: not its turn's);
 //! - Coulomb friction at the bed, `μ = tan δ` (the bed's friction angle),
 //!   taking up to `μ N dt` of the speed along the bed and never reversing it:
 //!   a layer at rest on a slope below δ stays exactly, one on a slope
@@ -381,10 +382,14 @@ impl Flow {
         // a pass from velocities all zero finds every face's margin
         let mut found = (self.at_rest && rest.is_none()).then(|| vec![f64::INFINITY; self.faces.len()]);
         // a bed weaker than the rice: where the rice fails within itself
-        let failing = (mu < mu_repose)
-            .then(|| SlopeLimits::new(motion.force, mu_repose.atan(), self.l))
-            .flatten()
-            .map(|lim| pass::Failing { rise: [lim.rise[0], lim.rise[1]], mu: mu_repose });
+        // (with the force off the bottom no surface is steeper, but the
+        // margins at rest still take both ways of moving)
+        let failing = (mu < mu_repose).then(|| {
+            let free = (f64::NEG_INFINITY, f64::INFINITY);
+            let rise = SlopeLimits::new(motion.force, mu_repose.atan(), self.l)
+                .map_or([free; 2], |lim| [lim.rise[0], lim.rise[1]]);
+            pass::Failing { rise, mu: mu_repose }
+        });
         let pass = pass::Pass {
             faces: &self.faces,
             velocity: &self.velocity,

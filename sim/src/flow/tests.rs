@@ -162,6 +162,56 @@ fn on_a_bed_weaker_than_the_rice_a_slope_steeper_than_repose_fails_within_it() {
     }
 }
 
+#[test]
+fn the_rest_shortcut_moves_the_rice_exactly_as_full_passes_do() {
+    // the margins at rest skip faces only where a full pass would give zero:
+    // on a bed as strong as the rice (the thesis pan) and on one weaker (δ
+    // 15°, where the rice may also fail within itself: a ramp against the
+    // low wall), the pan turned slowly, held, jerked and turned past the
+    // vertical
+    let swinging = |k: usize| {
+        let t = k as f64 / 240.0;
+        let tilt = (0.6 * t).sin() * 0.5 + if (300..310).contains(&k) { 0.8 } else { 0.0 };
+        if (600..640).contains(&k) { 1.7 } else { tilt }
+    };
+    // a ramp at 28° held by its bed, then the pan turned slowly by 5° so that
+    // the ramp stands steeper than φ against the force and slumps
+    let steepening = |k: usize| -5f64.to_radians() * ((k as f64 - 240.0) / 480.0).clamp(0.0, 1.0);
+    let weak = Params { bed_friction_deg: Some(15.0), ..Params::default() };
+    let (square, mut ramp) = square(0.4, 21);
+    for &c in ramp.inside_cells().to_vec().iter() {
+        ramp.heights[c] = ((ramp.centres[c].x - 0.1) * 28f64.to_radians().tan()).max(0.0);
+    }
+    ramp.volume = ramp.height_volume();
+    let thesis = Pan::thesis();
+    let mut flat = Heightfield::new(&thesis, 21);
+    flat.fill_flat(1.2e-3);
+    /// The tilt (rad) at step k.
+    type Tilt<'a> = &'a dyn Fn(usize) -> f64;
+    let cases: [(&Pan, Heightfield, Params, Tilt); 2] =
+        [(&thesis, flat, Params::default(), &swinging), (&square, ramp, weak, &steepening)];
+    for (pan, hf, p, tilt) in cases {
+        let (mut a, mut b) = (hf.clone(), hf);
+        let (mut fa, mut fb) = (Flow::new(pan, &a), Flow::new(pan, &b));
+        let mut shortcut = 0;
+        for k in 0..960 {
+            let t = tilt(k);
+            let m = FrameMotion {
+                force: Vector3::new(t.sin(), 0.2 * t.sin(), -t.cos()) * GRAVITY,
+                ..FrameMotion::default()
+            };
+            shortcut += usize::from(fa.at_rest && fa.rest.is_some());
+            fa.step(&mut a, &m, 1.0 / 240.0, &p);
+            // the other forgets its margins before every step
+            fb.rest = None;
+            fb.step(&mut b, &m, 1.0 / 240.0, &p);
+            assert_eq!(a.heights, b.heights, "step {k}");
+            assert_eq!(fa.velocity, fb.velocity, "step {k}");
+        }
+        assert!(shortcut > 100, "the margins were kept for {shortcut} steps only");
+    }
+}
+
 fn random_motion() -> impl Strategy<Value = FrameMotion> {
     let v = |m: f64| (-m..m, -m..m, -m..m).prop_map(|(x, y, z)| Vector3::new(x, y, z));
     (v(40.0), v(20.0), v(300.0)).prop_map(|(force, omega, alpha)| FrameMotion { force, omega, alpha })
