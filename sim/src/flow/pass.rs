@@ -244,13 +244,10 @@ impl Pass<'_> {
     /// bed faster keeps the bed's friction.
     fn within(&self, face: &Face, ha: f64, hb: f64, depth_slope: Vector2<f64>) -> Option<(Face, f64)> {
         let mu = self.failing?.mu;
-        if face.lo == NONE || face.hi == NONE {
-            return None;
-        }
+        let rise = self.surface_rise(face, ha, hb)?;
         let mut plane = face.clone();
         let mut surface = face.bed_gradient + depth_slope;
-        let (lo, hi) = (face.lo as usize, face.hi as usize);
-        surface[face.axis] = ((self.beds[hi] + hb) - (self.beds[lo] + ha)) / self.l;
+        surface[face.axis] = rise / self.l;
         plane.set_gradient(surface);
         plane.hessian = nalgebra::Matrix2::zeros();
         Some((plane, mu))
@@ -259,13 +256,15 @@ impl Pass<'_> {
     /// Whether the surface across `face` stands steeper than φ against the
     /// force ([`Failing::rise`]), with rice in its higher cell to fall.
     fn steeper(&self, face: &Face, ha: f64, hb: f64) -> bool {
-        let Some(f) = self.failing else { return false };
-        if face.lo == NONE || face.hi == NONE {
-            return false;
-        }
-        let (lo, hi) = (face.lo as usize, face.hi as usize);
+        let (Some(f), Some(rise)) = (self.failing, self.surface_rise(face, ha, hb)) else { return false };
         let (lowest, highest) = f.rise[face.axis];
-        let rise = (self.beds[hi] + hb) - (self.beds[lo] + ha);
         (rise > highest && hb > DRY) || (rise < lowest && ha > DRY)
+    }
+
+    /// How much higher the free surface stands (m) in `face`'s high cell
+    /// than in its low one (depths `ha`, `hb`); none at a lip.
+    fn surface_rise(&self, face: &Face, ha: f64, hb: f64) -> Option<f64> {
+        let (lo, hi) = (face.lo, face.hi);
+        (lo != NONE && hi != NONE).then(|| (self.beds[hi as usize] + hb) - (self.beds[lo as usize] + ha))
     }
 }
