@@ -31,6 +31,7 @@
 
 mod faces;
 mod pass;
+mod stills;
 
 use nalgebra::{Vector2, Vector3};
 
@@ -39,6 +40,7 @@ use crate::pan::Pan;
 use crate::params::Params;
 use crate::repose::SlopeLimits;
 use faces::{Face, FaceKind, NONE, build};
+use stills::Stills;
 
 /// Depths at or below this (m) count as dry: no velocity is kept there.
 const DRY: f64 = 1e-12;
@@ -130,6 +132,17 @@ pub struct Flow {
     fastest: Option<f64>,
     /// While the rice lies still: how far each face is from starting to move.
     rest: Option<Rest>,
+    /// While some of it moves: the faces found at rest.
+    stills: Stills,
+}
+
+/// A bound (m/s²) on how much the force on rice at rest within `reach` of
+/// the pan's origin changes from motion `o` to `m`:
+/// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
+fn change_between(o: &FrameMotion, m: &FrameMotion, reach: f64) -> f64 {
+    let turn = (m.omega - o.omega).norm() * (m.omega.norm() + o.omega.norm());
+    let bound = (m.force - o.force).norm() + ((m.alpha - o.alpha).norm() + turn) * reach;
+    bound * (1.0 + 1e-9) + 1e-12
 }
 
 /// The bed at rest, found by a pass over every face from velocities all
@@ -165,10 +178,7 @@ impl Rest {
     /// [`Rest::reach`] of the origin changed from this motion's to `m`'s:
     /// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
     fn change(&self, m: &FrameMotion) -> f64 {
-        let o = &self.motion;
-        let turn = (m.omega - o.omega).norm() * (m.omega.norm() + o.omega.norm());
-        let bound = (m.force - o.force).norm() + ((m.alpha - o.alpha).norm() + turn) * self.reach;
-        bound * (1.0 + 1e-9) + 1e-12
+        change_between(&self.motion, m, self.reach)
     }
 }
 
@@ -212,6 +222,7 @@ impl Flow {
     pub fn new(pan: &Pan, hf: &Heightfield) -> Self {
         let (faces, cell_faces) = build(pan, hf);
         let count = faces.len();
+        let stills = Stills::new(&faces, hf);
         let slope_cells = faces::slope_neighbours(&faces, &cell_faces);
         Self {
             faces,
@@ -228,6 +239,7 @@ impl Flow {
             at_rest: true,
             fastest: Some(0.0),
             rest: None,
+            stills,
         }
     }
 
@@ -305,6 +317,7 @@ impl Flow {
         let friction = (p.bed_friction_in(self.bowl).to_radians().tan(), p.repose_deg.to_radians().tan());
         let mut left = dt;
         let mut moved = false;
+        self.stills.new_step();
         while left > 0.0 {
             let bound = self.stable_step(hf, motion);
             let sub = if info.substeps + 1 >= MAX_SUBSTEPS { left } else { left.min(bound) };
@@ -322,6 +335,7 @@ impl Flow {
             info.substeps += 1;
             left -= sub;
         }
+        self.stills.end(hf);
         info.max_speed = self.fastest();
         let outflow: Vec<LipOutflow> = lip
             .iter()
@@ -381,6 +395,9 @@ impl Flow {
         }
         // a pass from velocities all zero finds every face's margin
         let mut found = (self.at_rest && rest.is_none()).then(|| vec![f64::INFINITY; self.faces.len()]);
+        // while rice moves, the faces found at rest are passed over while they stay so
+        let stills = self.stills.before_pass(hf, motion, (step, friction), found.is_none() && rest.is_none());
+        let (view, still_faces) = self.stills.parts(&self.slope_cells);
         // a bed weaker than the rice: where the rice fails within itself
         // (with the force off the bottom no surface is steeper, but the
         // margins at rest still take both ways of moving)
@@ -404,13 +421,16 @@ impl Flow {
             dt,
             step,
             change,
+            stills: stills.then_some(view),
         };
         let out = pass::Out {
             next: &mut self.next,
             found: found.as_deref_mut(),
             slack: rest.as_mut().map(|r| &mut r.slack[..]),
+            still: stills.then_some(still_faces),
         };
-        let pass::Tally { reach, evaluated, moving, fastest } = pass.run(threads, out);
+        let pass::Tally { reach, evaluated, moving, fastest, resting, passed } = pass.run(threads, out);
+        self.stills.after_pass(self.faces.len(), resting, passed);
         std::mem::swap(&mut self.velocity, &mut self.next);
         self.fastest = Some(fastest);
         if moving {
@@ -510,8 +530,10 @@ impl Flow {
                     crate::tracer::carry(t, &self.share, from as usize, (to != NONE).then_some(to as usize), v);
             }
             h[from as usize] = (h[from as usize] - v / (l * l)).max(0.0);
+            self.stills.stamp(from as usize);
             if to != NONE {
                 h[to as usize] += v / (l * l);
+                self.stills.stamp(to as usize);
             } else if let FaceKind::Lip { sector, .. } = face.kind {
                 let s = &mut lip[usize::from(sector)];
                 let mut vel = Vector2::zeros();

@@ -7,6 +7,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::faces::{Face, FaceKind, NONE};
+use super::stills::{Still, StillsView};
 use super::{DRY, FrameMotion, REST, advection, starting, yielding};
 
 /// Below this many faces a pass runs on one thread whatever it may use:
@@ -39,6 +40,8 @@ pub(super) struct Pass<'a> {
     pub step: f64,
     /// How much the force changed since the bed was found at rest, when it was.
     pub change: Option<f64>,
+    /// In a pass while rice moves: the faces found at rest ([`super::stills`]).
+    pub stills: Option<StillsView<'a>>,
 }
 
 /// The rice's own strength, for a bed weaker than it.
@@ -58,6 +61,8 @@ pub(super) struct Out<'a> {
     pub next: &'a mut [f64],
     pub found: Option<&'a mut [f64]>,
     pub slack: Option<&'a mut [f64]>,
+    /// In a pass while rice moves: the faces found at rest ([`Still`]).
+    pub still: Option<&'a mut [Still]>,
 }
 
 /// A range's tallies.
@@ -70,6 +75,10 @@ pub(super) struct Tally {
     pub moving: bool,
     /// The fastest face (m/s).
     pub fastest: f64,
+    /// Faces at rest with a margin, or passed over as found at rest, and
+    /// those passed over.
+    pub resting: usize,
+    pub passed: usize,
 }
 
 impl Tally {
@@ -79,12 +88,14 @@ impl Tally {
             evaluated: self.evaluated + o.evaluated,
             moving: self.moving || o.moving,
             fastest: self.fastest.max(o.fastest),
+            resting: self.resting + o.resting,
+            passed: self.passed + o.passed,
         }
     }
 }
 
 /// `s` cut into pieces of `size` (as many `None`s without it), of `n` in all.
-fn chunks(s: Option<&mut [f64]>, size: usize, n: usize) -> Vec<Option<&mut [f64]>> {
+fn chunks<T>(s: Option<&mut [T]>, size: usize, n: usize) -> Vec<Option<&mut [T]>> {
     match s {
         Some(s) => s.chunks_mut(size).map(Some).collect(),
         None => (0..n.div_ceil(size)).map(|_| None).collect(),
@@ -106,7 +117,8 @@ impl Pass<'_> {
             .chunks_mut(size)
             .zip(chunks(out.found, size, n))
             .zip(chunks(out.slack, size, n))
-            .map(|((next, found), slack)| Out { next, found, slack })
+            .zip(chunks(out.still, size, n))
+            .map(|(((next, found), slack), still)| Out { next, found, slack, still })
             .collect();
         Self::spread(parts, |i, o| self.range(i * size, o))
     }
@@ -139,8 +151,17 @@ impl Pass<'_> {
                 }
             }
             let face = &self.faces[k];
+            let still = out.still.as_deref_mut().map(|s| &mut s[i]);
+            if let (Some(s), Some(v)) = (still.as_deref(), self.stills.as_ref()) {
+                if v.stays(self.velocity, face, s) {
+                    out.next[i] = 0.0;
+                    t.resting += 1;
+                    t.passed += 1;
+                    continue;
+                }
+            }
             let found = out.found.as_deref_mut().map(|f| &mut f[i]);
-            let n_along = self.face(k, face, slack, found, &mut t);
+            let n_along = self.face(k, face, slack, found, still, &mut t);
             out.next[i] = n_along;
             t.moving |= n_along != 0.0;
             t.fastest = t.fastest.max(n_along.abs());
@@ -149,7 +170,15 @@ impl Pass<'_> {
     }
 
     /// Face `k`'s velocity after the sub-step.
-    fn face(&self, k: usize, face: &Face, slack: Option<&mut f64>, found: Option<&mut f64>, t: &mut Tally) -> f64 {
+    fn face(
+        &self,
+        k: usize,
+        face: &Face,
+        slack: Option<&mut f64>,
+        found: Option<&mut f64>,
+        still: Option<&mut Still>,
+        t: &mut Tally,
+    ) -> f64 {
         if !face.kind.moves() {
             return 0.0;
         }
@@ -179,7 +208,8 @@ impl Pass<'_> {
             // rice at rest here: no advection, no bend, no Coriolis force
             let (mut next, margin) = starting(self.motion, face, at, depth_slope, k, self.mu, self.dt);
             let mut left = margin.slack(self.step);
-            let keeps = found.is_some() || (slack.is_some() && self.change.is_some());
+            t.resting += usize::from(left > 0.0);
+            let keeps = found.is_some() || (slack.is_some() && self.change.is_some()) || still.is_some();
             let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
             if let Some((plane, mu)) = (keeps || fails).then(|| self.within(face, ha, hb, depth_slope)).flatten() {
                 // it stays only while neither the bed nor the rice within gives
@@ -192,6 +222,9 @@ impl Pass<'_> {
             if let Some(f) = found {
                 *f = left;
                 t.reach = t.reach.max(at.norm());
+            }
+            if let (Some(s), Some(st), true) = (still, self.stills.as_ref(), left > 0.0) {
+                *s = Still { step: st.step, tick: st.tick, slack: left };
             }
             if let (Some(s), Some(c)) = (slack, self.change) {
                 // what it has left against the motion the rest was found at

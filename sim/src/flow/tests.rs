@@ -163,12 +163,13 @@ fn on_a_bed_weaker_than_the_rice_a_slope_steeper_than_repose_fails_within_it() {
 }
 
 #[test]
-fn the_rest_shortcut_moves_the_rice_exactly_as_full_passes_do() {
-    // the margins at rest skip faces only where a full pass would give zero:
+fn the_shortcuts_at_rest_move_the_rice_exactly_as_full_passes_do() {
+    // the margins at rest, of the whole bed and of the faces at rest while
+    // other rice moves, skip faces only where a full pass would give zero:
     // on a bed as strong as the rice (the thesis pan) and on one weaker (δ
     // 15°, where the rice may also fail within itself: a ramp against the
-    // low wall), the pan turned slowly, held, jerked and turned past the
-    // vertical
+    // low wall; a wok's bowl at 21°, where rice at the heap's edge creeps),
+    // the pan turned slowly, held, jerked and turned past the vertical
     let swinging = |k: usize| {
         let t = k as f64 / 240.0;
         let tilt = (0.6 * t).sin() * 0.5 + if (300..310).contains(&k) { 0.8 } else { 0.0 };
@@ -186,13 +187,21 @@ fn the_rest_shortcut_moves_the_rice_exactly_as_full_passes_do() {
     let thesis = Pan::thesis();
     let mut flat = Heightfield::new(&thesis, 21);
     flat.fill_flat(1.2e-3);
+    let wok = Pan::wok(0.39, 0.13, 64).unwrap();
+    let mut bowl = Heightfield::new(&wok, 21);
+    bowl.fill_flat(1.2e-3);
+    let held = |k: usize| if k < 720 { 0.0 } else { 0.1 * ((k - 720) as f64 / 240.0).sin() };
     /// The tilt (rad) at step k.
     type Tilt<'a> = &'a dyn Fn(usize) -> f64;
-    let cases: [(&Pan, Heightfield, Params, Tilt); 2] =
-        [(&thesis, flat, Params::default(), &swinging), (&square, ramp, weak, &steepening)];
+    let cases: [(&Pan, Heightfield, Params, Tilt); 3] = [
+        (&thesis, flat, Params::default(), &swinging),
+        (&square, ramp, weak, &steepening),
+        (&wok, bowl, Params::default(), &held),
+    ];
     for (pan, hf, p, tilt) in cases {
         let (mut a, mut b) = (hf.clone(), hf);
         let (mut fa, mut fb) = (Flow::new(pan, &a), Flow::new(pan, &b));
+        fb.stills.enabled = false;
         let mut shortcut = 0;
         for k in 0..960 {
             let t = tilt(k);
@@ -207,8 +216,20 @@ fn the_rest_shortcut_moves_the_rice_exactly_as_full_passes_do() {
             fb.step(&mut b, &m, 1.0 / 240.0, &p);
             assert_eq!(a.heights, b.heights, "step {k}");
             assert_eq!(fa.velocity, fb.velocity, "step {k}");
+            if k % 10 == 5 {
+                // rice arriving from above, without motion of its own, on a cell the bed holds
+                let cells = a.inside_cells().to_vec();
+                let c = cells[(k * 7919) % cells.len()];
+                for hf in [&mut a, &mut b] {
+                    hf.heights[c] += 2e-3;
+                    hf.volume = hf.height_volume();
+                }
+            }
         }
-        assert!(shortcut > 100, "the margins were kept for {shortcut} steps only");
+        let passed = fa.stills.passed;
+        println!("bed at rest {shortcut} steps, faces passed over {passed}");
+        assert!(shortcut > 100 || passed > 10_000, "the margins were kept for {shortcut} steps, {passed} faces only");
+        assert_eq!(fb.stills.passed, 0);
     }
 }
 
