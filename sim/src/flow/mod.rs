@@ -530,10 +530,8 @@ impl Flow {
                     crate::tracer::carry(t, &self.share, from as usize, (to != NONE).then_some(to as usize), v);
             }
             h[from as usize] = (h[from as usize] - v / (l * l)).max(0.0);
-            self.stills.stamp(from as usize);
             if to != NONE {
                 h[to as usize] += v / (l * l);
-                self.stills.stamp(to as usize);
             } else if let FaceKind::Lip { sector, .. } = face.kind {
                 let s = &mut lip[usize::from(sector)];
                 let mut vel = Vector2::zeros();
@@ -544,6 +542,7 @@ impl Flow {
                 s.2 += Vector3::new(vel.x, vel.y, climb) * v;
             }
         }
+        self.stills.stamp(&self.faces, &self.moved);
         lip_tracer
     }
 }

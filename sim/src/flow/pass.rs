@@ -151,14 +151,15 @@ impl Pass<'_> {
                 }
             }
             let face = &self.faces[k];
-            let still = out.still.as_deref_mut().map(|s| &mut s[i]);
-            if let (Some(s), Some(v)) = (still.as_deref(), self.stills.as_ref()) {
-                if v.stays(self.velocity, face, s) {
+            let mut still = None;
+            if let (Some(s), Some(v)) = (out.still.as_deref_mut(), self.stills.as_ref()) {
+                if v.stays(self.velocity, face, &s[i]) {
                     out.next[i] = 0.0;
                     t.resting += 1;
                     t.passed += 1;
                     continue;
                 }
+                still = Some(&mut s[i]);
             }
             let found = out.found.as_deref_mut().map(|f| &mut f[i]);
             let n_along = self.face(k, face, slack, found, still, &mut t);

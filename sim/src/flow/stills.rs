@@ -110,11 +110,20 @@ impl Stills {
         self.step += 1;
     }
 
-    /// Cell `c`'s depth changed in this sub-step.
-    #[inline]
-    pub fn stamp(&mut self, c: usize) {
-        if self.live {
-            self.stamps[c] = self.tick;
+    /// After the sub-step's transport (`moved`: the volume through each
+    /// face): the depths of the cells beside a face rice went through changed.
+    pub fn stamp(&mut self, faces: &[Face], moved: &[f64]) {
+        if !self.live {
+            return;
+        }
+        for (face, &v) in faces.iter().zip(moved) {
+            if v != 0.0 {
+                for c in [face.lo, face.hi] {
+                    if c != NONE {
+                        self.stamps[c as usize] = self.tick;
+                    }
+                }
+            }
         }
     }
 
