@@ -136,13 +136,28 @@ pub struct Flow {
     stills: Stills,
 }
 
-/// A bound (m/s²) on how much the force on rice at rest within `reach` of
-/// the pan's origin changes from motion `o` to `m`:
-/// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
-fn change_between(o: &FrameMotion, m: &FrameMotion, reach: f64) -> f64 {
-    let turn = (m.omega - o.omega).norm() * (m.omega.norm() + o.omega.norm());
-    let bound = (m.force - o.force).norm() + ((m.alpha - o.alpha).norm() + turn) * reach;
-    bound * (1.0 + 1e-9) + 1e-12
+/// How much the force on rice at rest changes from one motion to another,
+/// at a distance `r` from the pan's origin at most
+/// `|ΔF| + (|Δα| + |Δω| (|ω| + |ω'|)) r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Change {
+    /// `|ΔF|` (m/s²).
+    force: f64,
+    /// `|Δα| + |Δω| (|ω| + |ω'|)` (1/s²).
+    per_metre: f64,
+}
+
+impl Change {
+    /// From motion `o` to `m`.
+    fn between(o: &FrameMotion, m: &FrameMotion) -> Self {
+        let turn = (m.omega - o.omega).norm() * (m.omega.norm() + o.omega.norm());
+        Self { force: (m.force - o.force).norm(), per_metre: (m.alpha - o.alpha).norm() + turn }
+    }
+
+    /// A bound (m/s²) on the change for rice within `reach` (m) of the origin, rounded up.
+    fn within(self, reach: f64) -> f64 {
+        (self.force + self.per_metre * reach) * (1.0 + 1e-9) + 1e-12
+    }
 }
 
 /// The bed at rest, found by a pass over every face from velocities all
@@ -178,7 +193,7 @@ impl Rest {
     /// [`Rest::reach`] of the origin changed from this motion's to `m`'s:
     /// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
     fn change(&self, m: &FrameMotion) -> f64 {
-        change_between(&self.motion, m, self.reach)
+        Change::between(&self.motion, m).within(self.reach)
     }
 }
 

@@ -147,6 +147,7 @@ impl Pass<'_> {
             if let (Some(s), Some(c)) = (slack.as_deref(), self.change) {
                 if *s > c {
                     out.next[i] = 0.0;
+                    t.resting += 1;
                     continue;
                 }
             }
@@ -209,7 +210,6 @@ impl Pass<'_> {
             // rice at rest here: no advection, no bend, no Coriolis force
             let (mut next, margin) = starting(self.motion, face, at, depth_slope, k, self.mu, self.dt);
             let mut left = margin.slack(self.step);
-            t.resting += usize::from(left > 0.0);
             let keeps = found.is_some() || (slack.is_some() && self.change.is_some()) || still.is_some();
             let fails = next[along].abs() < CREEP && self.steeper(face, ha, hb);
             if let Some((plane, mu)) = (keeps || fails).then(|| self.within(face, ha, hb, depth_slope)).flatten() {
@@ -220,12 +220,13 @@ impl Pass<'_> {
                     next = inner;
                 }
             }
+            t.resting += usize::from(left > 0.0);
             if let Some(f) = found {
                 *f = left;
                 t.reach = t.reach.max(at.norm());
             }
             if let (Some(s), Some(st), true) = (still, self.stills.as_ref(), left > 0.0) {
-                *s = Still { step: st.step, tick: st.tick, slack: left };
+                *s = Still { step: st.step, tick: st.tick, slack: left, reach: at.norm() };
             }
             if let (Some(s), Some(c)) = (slack, self.change) {
                 // what it has left against the motion the rest was found at

@@ -1,11 +1,12 @@
 //! The faces found at rest while other rice moves: a pass passes over
 //! them while the force changed by less than their margin and nothing they
-//! read changed, as [`super::Rest`] does for the whole bed at rest. A face
-//! passed over gives zero, as its evaluation would: the results are the
-//! same bit for bit.
+//! read changed, as [`super::Rest`] does for the whole bed at rest (which
+//! asks for the depths bit for bit; here a depth may move by rounding,
+//! [`SAME_DEPTH`]). A face passed over gives zero, as its evaluation would:
+//! the results are the same bit for bit.
 
 use super::faces::{Face, NONE};
-use super::{FrameMotion, change_between};
+use super::{Change, FrameMotion};
 use crate::heightfield::Heightfield;
 
 /// How many steps a face found at rest may be passed over before it is
@@ -31,8 +32,9 @@ pub(super) struct Still {
     /// The step and the sub-step it was found in.
     pub step: u64,
     pub tick: u64,
-    /// Its margin then (m/s²).
+    /// Its margin then (m/s²), and how far its rice is from the pan's origin (m).
     pub slack: f64,
+    pub reach: f64,
 }
 
 /// The faces found at rest and what tells whether they still are.
@@ -57,12 +59,9 @@ pub(super) struct Stills {
     /// Per step of the last [`STILL_STEPS`] (by `step % STILL_STEPS`): its
     /// motion, and the force's change from it to this step's motion.
     motions: Vec<Option<FrameMotion>>,
-    change: Vec<f64>,
+    change: Vec<Option<Change>>,
     /// The step and friction the faces were found with.
     settings: (f64, (f64, f64)),
-    /// The farthest a face's centre is from the pan's axis, and the highest bed (m).
-    reach_xy: f64,
-    bed_top: f64,
     /// Faces passed over so far.
     pub passed: u64,
     /// Off: every pass evaluates every face (to compare).
@@ -79,7 +78,7 @@ pub(super) struct StillsView<'a> {
     valid_from: u64,
     /// This step, and per step of the last [`STILL_STEPS`] the force's change since.
     pub step: u64,
-    change: &'a [f64],
+    change: &'a [Option<Change>],
 }
 
 impl Stills {
@@ -96,10 +95,8 @@ impl Stills {
             live: false,
             valid_from: 1,
             motions: vec![None; k],
-            change: vec![f64::INFINITY; k],
+            change: vec![None; k],
             settings: (0.0, (0.0, 0.0)),
-            reach_xy: faces.iter().map(|f| f.at.norm()).fold(0.0, f64::max),
-            bed_top: hf.bed.iter().copied().fold(0.0, f64::max),
             passed: 0,
             enabled: true,
         }
@@ -151,10 +148,8 @@ impl Stills {
                 self.motions.iter_mut().for_each(|m| *m = None);
             }
             self.motions[(self.step % STILL_STEPS) as usize] = Some(*motion);
-            let deepest = hf.heights.iter().copied().fold(0.0, f64::max);
-            let reach = self.reach_xy.hypot(self.bed_top + deepest);
             for (m, c) in self.motions.iter().zip(&mut self.change) {
-                *c = m.as_ref().map_or(f64::INFINITY, |m| change_between(m, motion, reach));
+                *c = m.as_ref().map(|m| Change::between(m, motion));
             }
             for (c, &h) in hf.heights.iter().enumerate() {
                 let was = self.seen[c];
@@ -164,7 +159,10 @@ impl Stills {
             }
         }
         if !on && self.live {
+            // the depths this pass's transport changes go unstamped: what was
+            // found is stale, and the next pass that passes over looks afresh
             self.valid_from = self.tick + 1;
+            self.end(hf);
         }
         self.live = on;
         on
@@ -215,8 +213,9 @@ impl StillsView<'_> {
         {
             return false;
         }
-        if self.change[(still.step % STILL_STEPS) as usize] >= still.slack {
-            return false;
+        match self.change[(still.step % STILL_STEPS) as usize] {
+            Some(c) if c.within(still.reach) < still.slack => {}
+            _ => return false,
         }
         if face.cross.iter().any(|&f| f != NONE && velocity[f as usize] != 0.0) {
             return false;

@@ -191,23 +191,32 @@ fn the_shortcuts_at_rest_move_the_rice_exactly_as_full_passes_do() {
     let mut bowl = Heightfield::new(&wok, 21);
     bowl.fill_flat(1.2e-3);
     let held = |k: usize| if k < 720 { 0.0 } else { 0.1 * ((k - 720) as f64 / 240.0).sin() };
+    // the thesis pan on 61² (over `THREADED_FACES` faces) on two threads
+    let mut fine = Heightfield::new(&thesis, 61);
+    fine.fill_flat(1.2e-3);
+    let two = Params { threads: 2, ..Params::default() };
     /// The tilt (rad) at step k.
     type Tilt<'a> = &'a dyn Fn(usize) -> f64;
-    let cases: [(&Pan, Heightfield, Params, Tilt); 3] = [
-        (&thesis, flat, Params::default(), &swinging),
-        (&square, ramp, weak, &steepening),
-        (&wok, bowl, Params::default(), &held),
+    // (pan, rice, parameters, tilt, steps, whether the whole bed comes to rest)
+    let cases: [(&Pan, Heightfield, Params, Tilt, usize, bool); 4] = [
+        (&thesis, flat, Params::default(), &swinging, 960, true),
+        (&square, ramp, weak, &steepening, 960, true),
+        (&wok, bowl, Params::default(), &held, 960, false),
+        (&thesis, fine, two, &swinging, 360, false),
     ];
-    for (pan, hf, p, tilt) in cases {
+    for (pan, hf, p, tilt, steps, rests) in cases {
         let (mut a, mut b) = (hf.clone(), hf);
         let (mut fa, mut fb) = (Flow::new(pan, &a), Flow::new(pan, &b));
         fb.stills.enabled = false;
         let mut shortcut = 0;
-        for k in 0..960 {
+        for k in 0..steps {
             let t = tilt(k);
+            // the pan also turning about y and z for a while: the force changes with the distance from its origin
+            let turning = if (200..320).contains(&k) { (k as f64 / 20.0).sin() } else { 0.0 };
             let m = FrameMotion {
                 force: Vector3::new(t.sin(), 0.2 * t.sin(), -t.cos()) * GRAVITY,
-                ..FrameMotion::default()
+                omega: Vector3::new(0.0, 0.5, 0.3) * turning,
+                alpha: Vector3::new(0.0, 6.0, -4.0) * turning,
             };
             shortcut += usize::from(fa.at_rest && fa.rest.is_some());
             fa.step(&mut a, &m, 1.0 / 240.0, &p);
@@ -217,18 +226,26 @@ fn the_shortcuts_at_rest_move_the_rice_exactly_as_full_passes_do() {
             assert_eq!(a.heights, b.heights, "step {k}");
             assert_eq!(fa.velocity, fb.velocity, "step {k}");
             if k % 10 == 5 {
-                // rice arriving from above, without motion of its own, on a cell the bed holds
+                // rice arriving from above on a cell the bed holds: without motion of its
+                // own, or (where the bed need not come to rest) every other time sliding
+                // as landing rice does
                 let cells = a.inside_cells().to_vec();
                 let c = cells[(k * 7919) % cells.len()];
-                for hf in [&mut a, &mut b] {
+                let v = if rests || k % 20 == 5 { Vector2::zeros() } else { Vector2::new(0.3, -0.2) };
+                for (hf, flow) in [(&mut a, &mut fa), (&mut b, &mut fb)] {
+                    let before = hf.heights[c] * hf.l * hf.l;
                     hf.heights[c] += 2e-3;
                     hf.volume = hf.height_volume();
+                    if v != Vector2::zeros() {
+                        flow.absorb(c, before, 2e-3 * hf.l * hf.l, v);
+                    }
                 }
             }
         }
         let passed = fa.stills.passed;
         println!("bed at rest {shortcut} steps, faces passed over {passed}");
-        assert!(shortcut > 100 || passed > 10_000, "the margins were kept for {shortcut} steps, {passed} faces only");
+        assert!(passed > 10_000, "{passed} faces passed over only");
+        assert!(!rests || shortcut > 100, "the margins at rest were kept for {shortcut} steps only");
         assert_eq!(fb.stills.passed, 0);
     }
 }
