@@ -155,7 +155,7 @@ impl Change {
     }
 
     /// A bound (m/s²) on the change for rice within `reach` (m) of the origin, rounded up.
-    fn within(self, reach: f64) -> f64 {
+    fn bound(self, reach: f64) -> f64 {
         (self.force + self.per_metre * reach) * (1.0 + 1e-9) + 1e-12
     }
 }
@@ -190,10 +190,9 @@ impl Rest {
     }
 
     /// A bound (m/s²) on how much the force on rice at rest within
-    /// [`Rest::reach`] of the origin changed from this motion's to `m`'s:
-    /// `|ΔF| + |Δα| r + |Δω| (|ω| + |ω'|) r`, rounded up.
+    /// [`Rest::reach`] of the origin changed from this motion's to `m`'s ([`Change`]).
     fn change(&self, m: &FrameMotion) -> f64 {
-        Change::between(&self.motion, m).within(self.reach)
+        Change::between(&self.motion, m).bound(self.reach)
     }
 }
 

@@ -214,7 +214,7 @@ impl StillsView<'_> {
             return false;
         }
         match self.change[(still.step % STILL_STEPS) as usize] {
-            Some(c) if c.within(still.reach) < still.slack => {}
+            Some(c) if c.bound(still.reach) < still.slack => {}
             _ => return false,
         }
         if face.cross.iter().any(|&f| f != NONE && velocity[f as usize] != 0.0) {
